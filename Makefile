@@ -1,0 +1,31 @@
+# The README's two commands: `make demo` and `make test`.
+# Each creates .venv/ if it is missing, installs the package into it (editable) with
+# everything it needs, then runs. DDS discovery stays on this machine (loopback).
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+PYTEST_ARGS ?=
+
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+
+.PHONY: test demo bench clean-venv
+
+$(STAMP): setup.py setup.cfg package.xml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test,colcon]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+demo: $(STAMP)
+	$(VENV)/bin/baxter_ctrl demo
+
+bench: $(STAMP)
+	$(VENV)/bin/baxter_ctrl bench
+
+clean-venv:
+	rm -rf $(VENV)

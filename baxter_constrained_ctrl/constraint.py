@@ -1,0 +1,99 @@
+"""The chain constraint ``H v_C = 0`` on a point of the arm (FORMULATION.md section 2).
+
+The constraint point ``C`` is a link frame translated by an offset in that link's axes;
+``H`` holds ``m`` orthonormal rows expressed in ``C`` (m = 1 plane, 2 line, 3 point);
+``k`` is the number of joints before the constraint (the paper's frame ``F_k``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import InvalidConstraint, ModelError
+from .kinematics import ArmModel, PointFrame
+
+ORTHONORMAL_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class ChainConstraint:
+    """A validated constraint description; build it with `ChainConstraint.create`.
+
+    Attributes:
+        point: the constraint point ``C`` (link + offset [m]).
+        k: joints 1..k move ``C``; joints k+1..n do not.
+        H: shape (m, 3), orthonormal rows in frame ``C`` (read-only).
+        H_null: shape (3, 3 - m), an orthonormal basis of null(H), the paper's ``Λ#``.
+    """
+
+    point: PointFrame
+    k: int
+    H: np.ndarray = field(repr=False)
+    H_null: np.ndarray = field(repr=False)
+
+    @property
+    def m(self) -> int:
+        """Dimension of the constraint (rows of ``H``)."""
+        return self.H.shape[0]
+
+    @classmethod
+    def create(cls, arm: ArmModel, link: str, offset_m: npt.ArrayLike, k: int,
+               normals: npt.ArrayLike) -> 'ChainConstraint':
+        """Check a description against ``arm`` and return the constraint.
+
+        ``normals`` is ``H``: a flat list of 3m numbers or an (m, 3) array, rows in ``C``.
+        Raises `InvalidConstraint` saying what is wrong.
+        """
+        try:
+            joints_moving_link = arm.link_joint_index(link)
+        except ModelError as exc:
+            raise InvalidConstraint(f'constraint link: {exc}') from None
+        offset = np.asarray(offset_m, dtype=float)
+        if offset.shape != (3,) or not np.all(np.isfinite(offset)):
+            raise InvalidConstraint(
+                f'constraint offset must be 3 finite numbers [m], got {offset_m!r}')
+        if isinstance(k, bool) or int(k) != k:
+            raise InvalidConstraint(f'constraint k must be an integer, got {k!r}')
+        k = int(k)
+        if not 1 <= k <= arm.n - 1:
+            raise InvalidConstraint(f'constraint k must be in 1..{arm.n - 1}, got {k}')
+        if k != joints_moving_link:
+            raise InvalidConstraint(
+                f'constraint k = {k} is inconsistent with link {link!r}, which is moved '
+                f'by joints 1..{joints_moving_link} (k must be {joints_moving_link})')
+        H = _normal_rows(normals)
+        _, _, vt = np.linalg.svd(H)
+        H_null = np.ascontiguousarray(vt[H.shape[0]:].T)
+        H.setflags(write=False)
+        H_null.setflags(write=False)
+        return cls(PointFrame(link, tuple(float(x) for x in offset)), k, H, H_null)
+
+
+def _normal_rows(normals: npt.ArrayLike) -> np.ndarray:
+    """Return ``H`` (m, 3) from a flat or 2-D list, checking 1 <= m <= 3 and orthonormality."""
+    H = np.array(normals, dtype=float)
+    if H.ndim == 1:
+        if H.size == 0 or H.size % 3:
+            raise InvalidConstraint(
+                f'constraint normals must be 3m numbers (m = 1..3), got {H.size}')
+        H = H.reshape(-1, 3)
+    if H.ndim != 2 or H.shape[1] != 3:
+        raise InvalidConstraint(f'constraint H must have shape (m, 3), got {H.shape}')
+    m = H.shape[0]
+    if not 1 <= m <= 3:
+        raise InvalidConstraint(f'constraint dimension m must be 1, 2 or 3, got {m}')
+    if not np.all(np.isfinite(H)):
+        raise InvalidConstraint('constraint H has a non-finite entry')
+    norms = np.linalg.norm(H, axis=1)
+    if np.any(norms < ORTHONORMAL_TOL):
+        raise InvalidConstraint(
+            f'constraint normal {int(np.argmin(norms))} has zero length')
+    gram_error = np.abs(H @ H.T - np.eye(m)).max()
+    if gram_error > ORTHONORMAL_TOL:
+        raise InvalidConstraint(
+            f'constraint rows must be orthonormal (H H^T = I), but |H H^T - I| = '
+            f'{gram_error:.3g}')
+    return H

@@ -1,0 +1,57 @@
+"""The contract every controller implements, and what it returns.
+
+``start(evaluation, trajectory)`` once when tracking begins (from the measured pose),
+then ``compute(evaluation, t) -> Command`` every period with the configuration's
+`Evaluation` (computed once by the caller) and the time ``t`` [s] since the start.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from ..constrained import Evaluation
+from ..trajectory import Trajectory
+
+
+class Status(str, Enum):
+    """What happened when a command was computed."""
+
+    SOLVED = 'solved'                # the controller's own solution, unmodified
+    SPEED_SCALED = 'speed_scaled'    # scaled down to the speed limits (direction kept)
+    LIMIT_SCALED = 'limit_scaled'    # scaled down so no joint crosses its angle limit
+    FALLBACK = 'fallback'            # QP not solved: saturated closed-form command used
+    SINGULAR = 'singular'            # J_C or J_er near singular: zero command
+
+
+class Command(NamedTuple):
+    """Joint velocities [rad/s], shape (7,), with the status and a human-readable detail."""
+
+    theta_dot: np.ndarray
+    status: Status
+    detail: str = ''
+
+
+@dataclass(frozen=True)
+class Gains:
+    """The settings a controller reads every period (may change while running)."""
+
+    kp: float = 10.0                   # K_p [1/s]
+    alpha: float = 0.5                 # QP weight in [0, 1]
+    delta_m: float = 1e-3              # QP error bound [m]
+
+
+class Controller(Protocol):
+    """A controller of the package (closed-form, QP, SLSQP reference)."""
+
+    name: str
+    gains: Gains
+
+    def start(self, evaluation: Evaluation, trajectory: Trajectory) -> None:
+        """Begin tracking ``trajectory`` from the configuration of ``evaluation``."""
+
+    def compute(self, evaluation: Evaluation, t: float) -> Command:
+        """Return the joint velocities for the period starting at ``t`` [s]."""

@@ -1,0 +1,85 @@
+"""The closed-form constrained-Jacobian controller (FORMULATION.md section 5, paper eqs. 1-8).
+
+.. math::
+    u_c = R_E^T (K_p e + \\dot p_d), \\quad [u; \\dot\\theta_{k+1..n}] = J_{er}^+ u_c,
+    \\quad \\dot\\theta_{1..k} = M u
+
+then the whole vector is scaled down by one factor if a joint would exceed its speed
+limit or cross its angle limit within the period.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..constrained import Evaluation
+from ..trajectory import Trajectory
+from .base import Command, Gains, Status
+from .limits import scale_into_limits
+
+
+NEGLIGIBLE_SCALING = 1e-5
+"""Scaling by a factor closer to 1 than this is applied but not reported."""
+
+
+class ClosedFormController:
+    """Paper eq. 8 with the constrained Jacobian ``J_er`` and the null-space map ``M``."""
+
+    name = 'closed_form'
+    gains: Gains
+
+    def __init__(self, gains: Gains, dt_s: float, speed_limit: np.ndarray,
+                 lower: np.ndarray, upper: np.ndarray, singular_sigma_min_m: float) -> None:
+        self.gains = gains
+        self.dt_s = dt_s
+        self.speed_limit = np.asarray(speed_limit, dtype=float)
+        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        self.singular_sigma_min_m = singular_sigma_min_m
+        self.trajectory: Trajectory | None = None
+
+    def start(self, evaluation: Evaluation, trajectory: Trajectory) -> None:
+        """Track ``trajectory`` from now on."""
+        self.trajectory = trajectory
+
+    def raw_command(self, evaluation: Evaluation, t: float) -> Command:
+        """Return eq. 8's command before any limit scaling (zero if singular)."""
+        if self.trajectory is None:
+            raise RuntimeError('start() must be called before compute()')
+        smallest = min(evaluation.sigma_J_C[-1], evaluation.sigma_J_er[-1])
+        if smallest < self.singular_sigma_min_m:
+            return Command(np.zeros(evaluation.q.size), Status.SINGULAR,
+                           f'smallest singular value of J_C / J_er {smallest:.3g} m < '
+                           f'{self.singular_sigma_min_m:g} m')
+        p_d, p_d_dot = self.trajectory.sample(t)
+        error = p_d - evaluation.tool_position_m
+        u_c = evaluation.tool_rotation.T @ (self.gains.kp * error + p_d_dot)
+        J_er = evaluation.J_er
+        y = J_er.T @ np.linalg.solve(J_er @ J_er.T, u_c)           # J_er^+ u_c, full row rank
+        r = evaluation.M.shape[1]
+        k = evaluation.M.shape[0]
+        theta_dot = np.empty(evaluation.q.size)
+        theta_dot[:k] = evaluation.M @ y[:r]
+        theta_dot[k:] = y[r:]
+        return Command(theta_dot, Status.SOLVED)
+
+    def compute(self, evaluation: Evaluation, t: float) -> Command:
+        """Return eq. 8's command, scaled into the speed and angle limits."""
+        command = self.raw_command(evaluation, t)
+        if command.status is not Status.SOLVED:
+            return command
+        return limit(command.theta_dot, evaluation.q, self.dt_s, self.speed_limit,
+                     self.lower, self.upper)
+
+
+def limit(theta_dot: np.ndarray, q: np.ndarray, dt_s: float, speed_limit: np.ndarray,
+          lower: np.ndarray, upper: np.ndarray, status: Status = Status.SOLVED,
+          detail: str = '') -> Command:
+    """Scale ``theta_dot`` into the limits and say so in the status."""
+    scaled = scale_into_limits(theta_dot, q, dt_s, speed_limit, lower, upper)
+    if scaled.factor >= 1.0 - NEGLIGIBLE_SCALING:
+        # A solver meets bounds to its tolerance: such a factor is not worth reporting.
+        return Command(scaled.theta_dot, status, detail)
+    note = f'scaled by {scaled.factor:.3g} ({scaled.limited_by} limit)'
+    if status is Status.SOLVED:
+        status = Status.SPEED_SCALED if scaled.limited_by == 'speed' else Status.LIMIT_SCALED
+    return Command(scaled.theta_dot, status, f'{detail}; {note}' if detail else note)

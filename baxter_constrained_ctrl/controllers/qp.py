@@ -1,0 +1,170 @@
+"""The linearised multiobjective QP, solved with OSQP every period (FORMULATION.md section 6).
+
+Decision variables ``x = [z; s]``: the chain constraint (18) is eliminated by writing
+``theta_dot = Z z`` with ``Z = blkdiag(N, I)``, ``N`` an orthonormal basis of
+null(H J_C), so ``H J_C theta_dot = 0`` holds to rounding, not to the solver tolerance;
+``s >= 0`` is the slack of the error bound (17). Since ``Z^T Z = I``:
+
+.. math::
+    \\min_{z, s}\\; \\tfrac12 \\lambda \\|z\\|^2 - T g^T Z z + \\rho \\|s\\|^2,\\quad
+    g = \\alpha \\nabla w_M / s_M + (1 - \\alpha) \\nabla w_C^\\mu / s_C
+
+subject to ``-delta - s <= d - J_p T Z z <= delta + s`` (17) with
+``d = p_d(t + T) - p(theta)``, ``max((theta^- - theta)/T, -v) <= Z z <=
+min((theta^+ - theta)/T, v)`` (19, 20) and ``s >= 0``.
+The problem is set up once; each period updates ``q``, ``l``, ``u`` and the values of
+``A`` (fixed sparsity pattern) and warm-starts from the previous solution.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from ..constrained import Evaluation
+from ..trajectory import Trajectory
+from .base import Command, Gains, Status
+from .closed_form import ClosedFormController, limit
+
+_INF = np.inf
+ANGLE_MARGIN_RAD = 1e-4
+"""Distance [rad] inside the angle limits at which the QP's joint-angle bounds (19) sit."""
+
+
+class QPController:
+    """Paper eqs. 16-20 linearised at the current configuration, OSQP with warm start."""
+
+    name = 'qp'
+    gains: Gains
+
+    def __init__(self, gains: Gains, dt_s: float, n: int, k: int, m: int,
+                 speed_box: float, speed_limit: np.ndarray, lower: np.ndarray,
+                 upper: np.ndarray, qp_lambda: float, qp_rho: float, scaling: str,
+                 singular_sigma_min_m: float, max_iter: int = 4000,
+                 eps: float = 1e-7) -> None:
+        self.gains = gains
+        self.dt_s = dt_s
+        self.n, self.k, self.m = n, k, m
+        self.speed_box = np.full(n, float(speed_box))
+        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        self.speed_limit = np.asarray(speed_limit, dtype=float)
+        self.scaling = scaling
+        self.singular_sigma_min_m = singular_sigma_min_m
+        self.fallback = ClosedFormController(gains, dt_s, np.minimum(self.speed_box,
+                                                                    self.speed_limit),
+                                             lower, upper, singular_sigma_min_m)
+        self.scale_M = self.scale_C = 1.0
+        self.trajectory: Trajectory | None = None
+        self.fallbacks = 0
+        self.last_status = ''
+        self._setup(qp_lambda, qp_rho, max_iter, eps)
+
+    def _setup(self, qp_lambda: float, qp_rho: float, max_iter: int, eps: float) -> None:
+        n, k, m = self.n, self.k, self.m
+        self.nz = n - m                               # dimension of z
+        nx = self.nz + 3
+        P = sp.diags(np.r_[np.full(self.nz, qp_lambda), np.full(3, 2.0 * qp_rho)]).tocsc()
+        # Sparsity of A: rows 0-5 error bound (dense in z, +-I in s), rows 6..6+n-1 the
+        # joint box Z z (N block dense, identity below), last 3 rows s >= 0.
+        pattern = np.zeros((6 + n + 3, nx), dtype=bool)
+        pattern[0:6, :self.nz] = True
+        pattern[0:3, self.nz:] = np.eye(3, dtype=bool)
+        pattern[3:6, self.nz:] = np.eye(3, dtype=bool)
+        pattern[6:6 + k, :k - m] = True
+        pattern[6 + k:6 + n, k - m:self.nz] = np.eye(n - k, dtype=bool)
+        pattern[6 + n:, self.nz:] = np.eye(3, dtype=bool)
+        A = sp.csc_matrix(pattern.astype(float))
+        A.sort_indices()
+        rows = A.indices
+        cols = np.repeat(np.arange(nx), np.diff(A.indptr))
+        self._A_index = (rows, cols)                  # value order OSQP expects (CSC)
+        self._A_dense = np.zeros(pattern.shape)
+        self._A_dense[0:3, self.nz:] = np.eye(3)
+        self._A_dense[3:6, self.nz:] = -np.eye(3)
+        self._A_dense[6 + k:6 + n, k - m:self.nz] = np.eye(n - k)
+        self._A_dense[6 + n:, self.nz:] = np.eye(3)
+        self._l = np.zeros(pattern.shape[0])
+        self._u = np.zeros(pattern.shape[0])
+        self._l[3:6], self._u[0:3] = -_INF, _INF
+        self._u[6 + n:] = _INF
+        self._q = np.zeros(nx)
+        self.solver = osqp.OSQP()
+        self.solver.setup(P, self._q, sp.csc_matrix(self._A_dense * pattern + pattern * 1e-3),
+                          self._l, self._u, verbose=False, warm_starting=True, polishing=False,
+                          eps_abs=eps, eps_rel=eps, max_iter=max_iter, scaling=10,
+                          adaptive_rho=True, check_termination=10)
+        self._pattern = pattern
+
+    def start(self, evaluation: Evaluation, trajectory: Trajectory) -> None:
+        """Track ``trajectory``; with ``normalized`` scaling fix ``s_M, s_C`` from this pose."""
+        self.trajectory = trajectory
+        self.fallback.start(evaluation, trajectory)
+        if self.scaling == 'normalized':
+            self.scale_M = max(evaluation.w_M, 1e-12)
+            self.scale_C = max(evaluation.w_C_damped, 1e-12)
+        else:
+            self.scale_M = self.scale_C = 1.0
+
+    def objective_gradient(self, evaluation: Evaluation) -> np.ndarray:
+        """``g = alpha grad w_M / s_M + (1 - alpha) grad w_C^mu / s_C``, shape (n,)."""
+        alpha = self.gains.alpha
+        return (alpha / self.scale_M * evaluation.grad_w_M
+                + (1.0 - alpha) / self.scale_C * evaluation.grad_w_C_damped)
+
+    def compute(self, evaluation: Evaluation, t: float) -> Command:
+        """Solve the period's QP; on failure use the saturated closed-form command."""
+        if self.trajectory is None:
+            raise RuntimeError('start() must be called before compute()')
+        smallest = min(evaluation.sigma_J_C[-1], evaluation.sigma_J_er[-1])
+        if smallest < self.singular_sigma_min_m:
+            return Command(np.zeros(self.n), Status.SINGULAR,
+                           f'smallest singular value of J_C / J_er {smallest:.3g} m < '
+                           f'{self.singular_sigma_min_m:g} m')
+        T, n, k, m, nz = self.dt_s, self.n, self.k, self.m, self.nz
+        q = evaluation.q
+        # The QP's angle bounds sit ANGLE_MARGIN inside the limits, so that the solver's
+        # tolerance cannot carry a joint past the real limit (checked again below).
+        lo = np.maximum((self.lower + ANGLE_MARGIN_RAD - q) / T, -self.speed_box)
+        hi = np.minimum((self.upper - ANGLE_MARGIN_RAD - q) / T, self.speed_box)
+        if np.any(lo > hi):
+            return self._fallback(evaluation, t, 'a joint is outside its angle range by more '
+                                  'than one period at the speed box')
+        N = evaluation.null_basis()
+        Z_top = N                                        # (k, k - m)
+        d = self.trajectory.sample(t + T).position_m - evaluation.tool_position_m
+        JpTZ = np.empty((3, nz))
+        JpTZ[:, :k - m] = (evaluation.J_p[:, :k] @ N) * T
+        JpTZ[:, k - m:] = evaluation.J_p[:, k:] * T
+        A = self._A_dense
+        A[0:3, :nz] = JpTZ
+        A[3:6, :nz] = JpTZ
+        A[6:6 + k, :k - m] = Z_top
+        g = self.objective_gradient(evaluation)
+        self._q[:k - m] = -T * (N.T @ g[:k])
+        self._q[k - m:nz] = -T * g[k:]
+        delta = self.gains.delta_m
+        self._l[0:3] = d - delta
+        self._u[3:6] = d + delta
+        self._l[6:6 + n], self._u[6:6 + n] = lo, hi
+        self.solver.update(q=self._q, l=self._l, u=self._u, Ax=A[self._A_index])
+        result = self.solver.solve()
+        if result.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
+            return self._fallback(evaluation, t, f'OSQP: {result.info.status}')
+        z = result.x[:nz]
+        theta_dot = np.empty(n)
+        theta_dot[:k] = N @ z[:k - m]
+        theta_dot[k:] = z[k - m:]
+        # OSQP meets the box to its tolerance; one uniform factor makes it exact.
+        return limit(theta_dot, q, T, np.minimum(self.speed_box, self.speed_limit),
+                     self.lower, self.upper)
+
+    def _fallback(self, evaluation: Evaluation, t: float, reason: str) -> Command:
+        self.fallbacks += 1
+        self.fallback.gains = self.gains
+        command = self.fallback.raw_command(evaluation, t)
+        if command.status is Status.SINGULAR:
+            return command
+        return limit(command.theta_dot, evaluation.q, self.dt_s,
+                     np.minimum(self.speed_box, self.speed_limit), self.lower, self.upper,
+                     Status.FALLBACK, reason)

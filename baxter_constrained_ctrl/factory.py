@@ -1,0 +1,68 @@
+"""Build the core objects from a `ControllerConfig` (the one place that maps parameters)."""
+
+from __future__ import annotations
+
+
+import numpy as np
+
+from .constrained import ConstrainedArm
+from .constraint import ChainConstraint
+from .controllers.base import Controller, Gains
+from .controllers.closed_form import ClosedFormController
+from .controllers.qp import QPController
+from .errors import InvalidParameter
+from .kinematics import ArmModel, PointFrame
+from .params import ControllerConfig
+from .trajectory import Figure8, Hold, Trajectory, Waypoints
+
+
+
+def build_constrained_arm(config: ControllerConfig) -> ConstrainedArm:
+    """Arm model, tool ``E`` and chain constraint ``C`` as the config describes them."""
+    arm = ArmModel(joint_names=tuple(config.joints))
+    constraint = ChainConstraint.create(arm, config.constraint_link, config.constraint_offset,
+                                        config.constraint_k, config.constraint_normals)
+    tool = PointFrame(config.tool_link, tuple(config.tool_offset))
+    return ConstrainedArm(arm, tool, constraint, config.constrained_jacobian,
+                          config.wc_damping)
+
+
+def gains_of(config: ControllerConfig) -> Gains:
+    """The run-time-changeable gains of ``config``."""
+    return Gains(kp=config.kp, alpha=config.alpha, delta_m=config.delta)
+
+
+def build_controller(config: ControllerConfig, system: ConstrainedArm,
+                     name: str | None = None) -> Controller:
+    """The controller named by ``name`` (default ``config.controller``)."""
+    name = name or config.controller
+    arm = system.arm
+    if name == 'closed_form':
+        return ClosedFormController(gains_of(config), config.dt_s, arm.speed_limits_rad_s,
+                                    arm.lower_limits_rad, arm.upper_limits_rad,
+                                    config.singular_sigma_min)
+    if name == 'qp':
+        return QPController(gains_of(config), config.dt_s, arm.n, system.constraint.k,
+                            system.constraint.m, config.qp_speed_limit,
+                            arm.speed_limits_rad_s, arm.lower_limits_rad,
+                            arm.upper_limits_rad, config.qp_lambda, config.qp_rho,
+                            config.scaling, config.singular_sigma_min, config.qp_max_iter)
+    if name == 'sqp':
+        from .controllers.sqp import SQPController
+        return SQPController(gains_of(config), config.dt_s, system, config.qp_speed_limit,
+                             config.qp_lambda, config.qp_rho, config.scaling,
+                             config.singular_sigma_min)
+    raise InvalidParameter(f'controller must be closed_form, qp or sqp, got {name!r}')
+
+
+def build_trajectory(config: ControllerConfig, p0: np.ndarray) -> Trajectory:
+    """The trajectory of ``config``, relative to the tool position ``p0`` [m] at the start."""
+    p0 = np.array(p0, dtype=float)
+    if config.trajectory == 'figure8':
+        return Figure8(p0, tuple(config.figure8_amplitude), config.figure8_period,
+                       config.duration)
+    if config.trajectory == 'hold':
+        return Hold(p0, config.duration)
+    if not config.waypoints_file:
+        raise InvalidParameter('trajectory is waypoints but waypoints_file is empty')
+    return Waypoints.from_file(p0, config.waypoints_file, config.waypoints_interpolation)
