@@ -1,26 +1,26 @@
-"""The constrained Jacobian and both manipulability indices (FORMULATION.md section 3).
+r"""
+The constrained Jacobian and both manipulability indices (FORMULATION.md section 3).
 
 `ConstrainedArm.evaluate` computes, once per configuration, everything the controllers,
 the analysis tools and the CLI read: ``J_C``, ``J_E``, ``M`` (or ``N``), ``J_er``,
 ``w_M``, ``w_C``, ``w_C^mu`` and their gradients with respect to the 7 joint angles.
 
-Gradients use :math:`\\partial \\sqrt{\\det(A)} / \\partial \\theta_i =
-\\tfrac12 \\sqrt{\\det A}\\, \\mathrm{tr}(A^{-1} \\partial A / \\partial \\theta_i)` with
-the exact Jacobian derivatives of `lie.body_jacobian_derivative`.
+Gradients are exact: :math:`\partial w / \partial \theta_i = w\,
+\mathrm{tr}(J^+ \partial J / \partial \theta_i)` for :math:`w = \sqrt{\det(J J^T)}`,
+with the Jacobian derivatives from Pinocchio's kinematic Hessians (doc/gradients.md).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+from scipy.linalg import lapack
 
 from .constraint import ChainConstraint
 from .errors import InvalidParameter, SingularConfiguration
 from .kinematics import ArmModel, PointFrame
-from .lie import body_jacobian_derivative
 
 ConstrainedJacobian = Literal['paper', 'nullspace']
 TOOL = 'tool'
@@ -31,9 +31,9 @@ RANK_TOL_M2 = 1e-18
 """Smallest eigenvalue of ``J_er J_er^T`` [m^2] below which ``J_er`` counts as rank deficient."""
 
 
-@dataclass(frozen=True)
-class Evaluation:
-    """Everything of FORMULATION.md section 3 at one configuration (arrays read-only).
+class Evaluation(NamedTuple):
+    """
+    Everything of FORMULATION.md section 3 at one configuration (arrays read-only).
 
     Frames: ``J_C`` in ``C``, ``J_E`` and ``J_er`` in ``E`` (body frames), ``J_p`` and
     positions in the base frame ``B``. Units: m, rad, m/rad.
@@ -53,12 +53,12 @@ class Evaluation:
     w_M: float                         # paper eq. 9 [m^3]
     w_C: float                         # paper eq. 10, undamped
     w_C_damped: float                  # w_C^mu (QP objective only)
-    grad_w_M: np.ndarray               # (7,)
-    grad_w_C: np.ndarray               # (7,)
-    grad_w_C_damped: np.ndarray        # (7,)
+    grad_w_M: np.ndarray | None        # (7,), None if evaluated without gradients
+    grad_w_C: np.ndarray | None        # (7,)
+    grad_w_C_damped: np.ndarray | None  # (7,)
     sigma_J_C: np.ndarray              # (3,) singular values of J_C [m]
     sigma_J_er: np.ndarray             # singular values of J_er
-    constrained_jacobian: ConstrainedJacobian = field(default='paper')
+    constrained_jacobian: ConstrainedJacobian = 'paper'
 
     def constraint_velocity(self, theta_dot: npt.ArrayLike) -> np.ndarray:
         """Velocity of ``C`` along the constraint normals, ``H J_C theta_dot`` [m/s], (m,)."""
@@ -101,88 +101,105 @@ class ConstrainedArm:
         self.wc_damping_m = float(wc_damping_m)
         self._tool_id = arm.add_point(TOOL, tool)
         self._point_id = arm.add_point(CONSTRAINT_POINT, constraint.point)
+        self._mu2 = np.array([[0.0], [self.wc_damping_m ** 2]])
+        self._K = constraint.H_null @ constraint.H_null.T      # Λ# Λ#^T = I - H^T H
 
-    def evaluate(self, q: npt.ArrayLike) -> Evaluation:
-        """Evaluate section 3 at ``q`` [rad]; raise `SingularConfiguration` where undefined."""
-        state = self.arm.compute(q)
+    def evaluate(self, q: npt.ArrayLike, gradients: bool = True) -> Evaluation:
+        """
+        Evaluate section 3 at ``q`` [rad]; raise `SingularConfiguration` where undefined.
+
+        With ``gradients=False`` (all the closed-form scheme needs) the three gradient
+        fields are None and the kinematic Hessians are not computed.
+        """
+        state = self.arm.compute(q, hessians=gradients)
         k, H, n = self.constraint.k, self.constraint.H, self.arm.n
-        J6 = np.stack((state.jacobian(TOOL, 'local'), state.jacobian(CONSTRAINT_POINT, 'local')))
-        tool = state.placement(TOOL)
-        point = state.placement(CONSTRAINT_POINT)
-        dJE, dJC = body_jacobian_derivative(J6)              # (n, 3, n) each
-        dJC = dJC[:, :, :k]
-        J_E, J_C = J6[0, :3], J6[1, :3, :k]
-        J_E1, J_E2, dJE1, dJE2 = J_E[:, :k], J_E[:, k:], dJE[:, :, :k], dJE[:, :, k:]
+        data = state.data
+        J_E6, J_C6 = state.jacobian(TOOL, 'local'), state.jacobian(CONSTRAINT_POINT, 'local')
+        tool, point = data.oMf[self._tool_id], data.oMf[self._point_id]
+        R_E, R_C = tool.rotation, point.rotation
+        J_E, J_C = J_E6[:3], J_C6[:3, :k]
+        J_E1, J_E2 = J_E[:, :k], J_E[:, k:]
 
-        lam, V = np.linalg.eigh(J_C @ J_C.T)                 # sigma_i^2, ascending
-        if lam[0] < SINGULAR_SIGMA_M ** 2:
+        U, sigma, Vt = _svd(J_C)                              # J_C = U diag(sigma) Vt[:3]
+        if sigma[-1] < SINGULAR_SIGMA_M:
             raise SingularConfiguration(
                 f'J_C is singular at q = {np.round(state.q, 4).tolist()} (smallest singular '
-                f'value {np.sqrt(max(lam[0], 0.0)):.3g} m < {SINGULAR_SIGMA_M} m)')
-        w_M = float(np.sqrt(np.prod(lam)))
+                f'value {sigma[-1]:.3g} m < {SINGULAR_SIGMA_M} m)')
+        w_M = float(sigma[0] * sigma[1] * sigma[2])
+        Vr = Vt[:3].T
+        J_C_pinv = (Vr / sigma) @ U.T                          # J_C^+, (k, 3)
         HJC = H @ J_C
         if self.constrained_jacobian == 'paper':
-            # s = 0: exact pseudo-inverse (w_C); s = 1: damped, mu = wc_damping (w_C^mu).
-            mu2 = np.array([[0.0], [self.wc_damping_m ** 2]])
-            B = (V / (lam + mu2)[:, None, :]) @ V.T           # (2, 3, 3) (J_C J_C^T + mu^2)^-1
-            P = J_C.T @ B                                       # (2, k, 3)
-            J_C_pinv = P[0]
-            G, dG = _paper_projector(J_C, dJC, self.constraint.H_null, P, B)
+            # [0]: exact pseudo-inverse (w_C); [1]: damped, mu = wc_damping (w_C^mu).
+            s2 = sigma * sigma + self._mu2                      # (2, 3)
+            B = (U / s2[:, None, :]) @ U.T                      # (J_C J_C^T + mu^2 I)^-1
+            P = (Vr * (sigma / s2)[:, None, :]) @ U.T           # J_C^T B, (2, k, 3)
+            KPt = self._K @ P.transpose(0, 2, 1)               # Λ# Λ#^T P^T = Λ# M^T, (2, 3, k)
+            G = P @ KPt                                         # M M^T, (2, k, k)
             M = J_C_pinv @ self.constraint.H_null
         else:
-            J_C_pinv = J_C.T @ ((V / lam) @ V.T)
-            G, dG = _nullspace_projector(HJC, H @ dJC)
+            HJC_pinv = np.linalg.pinv(HJC)
+            G = (np.eye(k) - HJC_pinv @ HJC)[None]             # N N^T
             M = _null_basis(HJC)
-            G, dG = G[None], dG[None]
-        grad_w_M = w_M * np.einsum('ja,iaj->i', J_C_pinv, dJC)
-        w, grad, lam_er = _constrained_index(J_E1, J_E2, dJE1, dJE2, G, dG)
-        J_er = np.hstack((J_E1 @ M, J_E2))
+        # J_er (paper eq. 7) for each projector: [J_E1 M, J_E2], with M M^T = G.
+        r = M.shape[1]
+        if self.constrained_jacobian == 'paper':
+            Ms = P @ self.constraint.H_null                    # (2, k, r): M and M_mu
+        else:
+            Ms = M[None]
+        J_ers = np.empty((len(Ms), 3, r + n - k))
+        J_ers[:, :, :r] = J_E1 @ Ms
+        J_ers[:, :, r:] = J_E2
+        svd_er = [_svd(J) for J in J_ers]
+        sigma_er = np.array([e[1] for e in svd_er])            # (s, 3), descending
+        full_rank = sigma_er[:, -1] ** 2 > RANK_TOL_M2
+        # Where J_er has lost rank, w_C = 0 and its gradient is not defined (reported as 0).
+        sigma_safe = np.where(full_rank[:, None], sigma_er, 1.0)
+        w = np.where(full_rank, sigma_safe.prod(axis=1), 0.0)
 
+        grad_w_M = grad_w_C = grad_w_Cd = None
+        if gradients:
+            U_er = np.array([e[0] for e in svd_er])
+            # (J_er J_er^T)^-1 from the SVD, (s, 3, 3)
+            A_inv = (U_er / sigma_safe[:, None, :] ** 2) @ np.swapaxes(U_er, -1, -2)
+            # dw/dtheta_i = w tr(J_er^+ dJ_er/dtheta_i) = w (<Y, dJ_E/dtheta_i>
+            #               + <Q, dJ_C/dtheta_i>), doc/gradients.md
+            JG = np.empty((len(G), 3, n))
+            JG[:, :, :k] = J_E1 @ G
+            JG[:, :, k:] = J_E2
+            Y = A_inv @ JG                                      # (s, 3, n)
+            S = J_E1.T @ A_inv @ J_E1                           # (s, k, k)
+            if self.constrained_jacobian == 'paper':
+                # tr(Z dP), dP = dJ_C^T B - P (dJ_C J_C^T + J_C dJ_C^T) B, Z = Λ# M^T S
+                BZ = B @ KPt @ S                                 # (s, 3, k)
+                W = BZ @ P                                       # (s, 3, 3)
+                Q = BZ - (np.swapaxes(W, -1, -2) + W) @ J_C
+            else:
+                # tr(S dG) / 2 with dG = -(G dB^T B^+T + B^+ dB G), dB = H dJ_C
+                Q = -(H.T @ HJC_pinv.T) @ S @ G
+            grad_E = state.frame_hessian_matrix(TOOL) @ _pad_linear(Y, n)
+            weights_C = _pad_linear(np.concatenate((Q, J_C_pinv.T[None])), n)
+            grad_C = state.frame_hessian_matrix(CONSTRAINT_POINT) @ weights_C
+            grad_w_M = _ro(w_M * grad_C[:, -1])
+            grad = w * (grad_E + grad_C[:, :-1])                # (n, s)
+            grad_w_C, grad_w_Cd = _ro(grad[:, 0]), _ro(grad[:, -1])
+        J_er = J_ers[0]
         constraint_jacobian = np.zeros((H.shape[0], n))
         constraint_jacobian[:, :k] = HJC
         return Evaluation(
             q=state.q,
             tool_position_m=_ro(tool.translation.copy()),
-            tool_rotation=_ro(tool.rotation.copy()),
+            tool_rotation=_ro(R_E.copy()),
             constraint_position_m=_ro(point.translation.copy()),
-            constraint_normals_base=_ro(H @ point.rotation.T),
-            J_C=_ro(J_C), J_E=_ro(J_E), J_p=_ro(tool.rotation @ J_E),
+            constraint_normals_base=_ro(H @ R_C.T),
+            J_C=_ro(J_C), J_E=_ro(J_E), J_p=_ro(R_E @ J_E),
             M=_ro(M), J_er=_ro(J_er),
             constraint_jacobian=_ro(constraint_jacobian),
             w_M=w_M, w_C=float(w[0]), w_C_damped=float(w[-1]),
-            grad_w_M=_ro(grad_w_M), grad_w_C=_ro(grad[0]), grad_w_C_damped=_ro(grad[-1]),
-            sigma_J_C=_ro(np.sqrt(lam[::-1])),
-            sigma_J_er=_ro(np.sqrt(np.maximum(lam_er[0, ::-1], 0.0))),
+            grad_w_M=grad_w_M, grad_w_C=grad_w_C, grad_w_C_damped=grad_w_Cd,
+            sigma_J_C=_ro(sigma),
+            sigma_J_er=_ro(sigma_er[0]),
             constrained_jacobian=self.constrained_jacobian)
-
-
-def _paper_projector(J_C: np.ndarray, dJC: np.ndarray, H_null: np.ndarray, P: np.ndarray,
-                     B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``G = M M^T`` (s, k, k) and ``dG/dtheta_i`` (s, n, k, k) for ``M = P Λ#``.
-
-    ``P`` (s, k, 3) stacks :math:`P = J_C^T (J_C J_C^T + \mu^2 I)^{-1}` for ``s`` dampings
-    and ``B`` (s, 3, 3) the inverses in it; :math:`\mu = 0` gives :math:`J_C^+`.
-
-    .. math:: dP = dJ_C^T B - P (dJ_C J_C^T + J_C dJ_C^T) B
-    """
-    dA = dJC @ J_C.T
-    dA = dA + dA.transpose(0, 2, 1)                            # (n, 3, 3)
-    dP = dJC.transpose(0, 2, 1) @ B[:, None] - P[:, None] @ dA @ B[:, None]   # (s, n, k, 3)
-    KPt = (H_null @ H_null.T) @ P.transpose(0, 2, 1)           # Λ# Λ#^T P^T, (s, 3, k)
-    G = P @ KPt
-    dPKPt = dP @ KPt[:, None]
-    return G, dPKPt + np.swapaxes(dPKPt, -1, -2)
-
-
-def _nullspace_projector(HJC: np.ndarray, dHJC: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``G = N N^T = I - B^+ B`` and its derivatives (n, k, k), ``B = H J_C``."""
-    Ginv = np.linalg.inv(HJC @ HJC.T)
-    B_pinv = HJC.T @ Ginv
-    G = np.eye(HJC.shape[1]) - B_pinv @ HJC
-    dBBt = dHJC @ HJC.T
-    dBBt = dBBt + dBBt.transpose(0, 2, 1)
-    dB_pinv = dHJC.transpose(0, 2, 1) @ Ginv - B_pinv @ dBBt @ Ginv
-    return G, -(dB_pinv @ HJC + B_pinv @ dHJC)
 
 
 def _null_basis(B: np.ndarray) -> np.ndarray:
@@ -191,24 +208,37 @@ def _null_basis(B: np.ndarray) -> np.ndarray:
     return Vt[B.shape[0]:].T
 
 
-def _constrained_index(J_E1, J_E2, dJE1, dJE2, G, dG):
-    """Return ``w_C`` (s,), its gradients (s, n) and the eigenvalues of ``J_er J_er^T`` (s, 3).
-
-    ``J_er J_er^T = J_E1 G J_E1^T + J_E2 J_E2^T`` for each of the ``s`` projectors ``G``.
-
-    .. math:: \partial w / \partial \theta_i = \tfrac12 w \, \mathrm{tr}(A^{-1} \partial A_i)
+def _pad_linear(X: np.ndarray, n: int) -> np.ndarray:
     """
-    A = J_E1 @ G @ J_E1.T + J_E2 @ J_E2.T                      # (s, 3, 3)
-    lam, V = np.linalg.eigh(A)
-    dE = dJE1 @ G[:, None] @ J_E1.T + dJE2 @ J_E2.T            # (s, n, 3, 3)
-    dA = dE + np.swapaxes(dE, -1, -2) + J_E1 @ dG @ J_E1.T
-    full_rank = lam[:, 0] > RANK_TOL_M2
-    # Where J_er has lost rank, w_C = 0 and its gradient is not defined (reported as 0).
-    safe = np.where(full_rank[:, None], lam, 1.0)
-    w = np.where(full_rank, np.sqrt(np.prod(safe, axis=1)), 0.0)
-    A_inv = (V / safe[:, None, :]) @ np.swapaxes(V, -1, -2)
-    grad = 0.5 * w[:, None] * np.einsum('sab,siba->si', A_inv, dA)
-    return w, grad, lam
+    Lay weights ``X`` (s, 3, c), c <= n, out as (6 n, s) columns.
+
+    They pair with `KinematicState.frame_hessian_matrix` (index ``6 j + a``; the angular
+    rows a = 3..5 are zero).
+    """
+    out = np.zeros((n, 6, X.shape[0]))
+    out[:X.shape[2], :3, :] = X.transpose(2, 1, 0)
+    return out.reshape(6 * n, X.shape[0])
+
+
+def _svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Full SVD of a small matrix with LAPACK's dgesdd called directly (see `_eigh`)."""
+    U, sigma, Vt, info = lapack.dgesdd(A)
+    if info != 0:
+        raise SingularConfiguration(f'SVD failed (LAPACK dgesdd info {info})')
+    return U, sigma, Vt
+
+
+def _eigh(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Eigenvalues (ascending) and eigenvectors of a small symmetric matrix.
+
+    LAPACK's dsyev called directly: the same routine as ``numpy.linalg.eigh`` without its
+    per-call overhead, which dominates at 3 x 3 (about 3 us against 16 us here).
+    """
+    lam, V, info = lapack.dsyev(A)
+    if info != 0:
+        raise SingularConfiguration(f'eigen-decomposition failed (LAPACK dsyev info {info})')
+    return lam, V
 
 
 def _ro(array: np.ndarray) -> np.ndarray:

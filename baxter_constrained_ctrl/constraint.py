@@ -1,4 +1,5 @@
-"""The chain constraint ``H v_C = 0`` on a point of the arm (FORMULATION.md section 2).
+"""
+The chain constraint ``H v_C = 0`` on a point of the arm (FORMULATION.md section 2).
 
 The constraint point ``C`` is a link frame translated by an offset in that link's axes;
 ``H`` holds ``m`` orthonormal rows expressed in ``C`` (m = 1 plane, 2 line, 3 point);
@@ -20,13 +21,12 @@ ORTHONORMAL_TOL = 1e-9
 
 @dataclass(frozen=True)
 class ChainConstraint:
-    """A validated constraint description; build it with `ChainConstraint.create`.
+    """
+    A validated constraint description; build it with `ChainConstraint.create`.
 
-    Attributes:
-        point: the constraint point ``C`` (link + offset [m]).
-        k: joints 1..k move ``C``; joints k+1..n do not.
-        H: shape (m, 3), orthonormal rows in frame ``C`` (read-only).
-        H_null: shape (3, 3 - m), an orthonormal basis of null(H), the paper's ``Λ#``.
+    ``point`` is the constraint point ``C`` (link + offset [m]); joints 1..``k`` move
+    ``C``, joints k+1..n do not; ``H`` (m, 3) has orthonormal rows in frame ``C``;
+    ``H_null`` (3, 3 - m) is an orthonormal basis of null(H), the paper's ``Λ#``.
     """
 
     point: PointFrame
@@ -42,7 +42,8 @@ class ChainConstraint:
     @classmethod
     def create(cls, arm: ArmModel, link: str, offset_m: npt.ArrayLike, k: int,
                normals: npt.ArrayLike) -> 'ChainConstraint':
-        """Check a description against ``arm`` and return the constraint.
+        """
+        Check a description against ``arm`` and return the constraint.
 
         ``normals`` is ``H``: a flat list of 3m numbers or an (m, 3) array, rows in ``C``.
         Raises `InvalidConstraint` saying what is wrong.

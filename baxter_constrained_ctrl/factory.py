@@ -16,9 +16,8 @@ from .params import ControllerConfig
 from .trajectory import Figure8, Hold, Trajectory, Waypoints
 
 
-
 def build_constrained_arm(config: ControllerConfig) -> ConstrainedArm:
-    """Arm model, tool ``E`` and chain constraint ``C`` as the config describes them."""
+    """Build the arm model, tool ``E`` and chain constraint ``C`` the config describes."""
     arm = ArmModel(joint_names=tuple(config.joints))
     constraint = ChainConstraint.create(arm, config.constraint_link, config.constraint_offset,
                                         config.constraint_k, config.constraint_normals)
@@ -28,13 +27,13 @@ def build_constrained_arm(config: ControllerConfig) -> ConstrainedArm:
 
 
 def gains_of(config: ControllerConfig) -> Gains:
-    """The run-time-changeable gains of ``config``."""
+    """Return the run-time-changeable gains of ``config``."""
     return Gains(kp=config.kp, alpha=config.alpha, delta_m=config.delta)
 
 
 def build_controller(config: ControllerConfig, system: ConstrainedArm,
                      name: str | None = None) -> Controller:
-    """The controller named by ``name`` (default ``config.controller``)."""
+    """Build the controller named by ``name`` (default ``config.controller``)."""
     name = name or config.controller
     arm = system.arm
     if name == 'closed_form':
@@ -56,7 +55,7 @@ def build_controller(config: ControllerConfig, system: ConstrainedArm,
 
 
 def build_trajectory(config: ControllerConfig, p0: np.ndarray) -> Trajectory:
-    """The trajectory of ``config``, relative to the tool position ``p0`` [m] at the start."""
+    """Build the trajectory of ``config``, relative to the tool position ``p0`` [m]."""
     p0 = np.array(p0, dtype=float)
     if config.trajectory == 'figure8':
         return Figure8(p0, tuple(config.figure8_amplitude), config.figure8_period,

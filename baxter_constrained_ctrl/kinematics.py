@@ -1,4 +1,5 @@
-"""Kinematics of Baxter's right arm with Pinocchio (FORMULATION.md section 1).
+"""
+Kinematics of Baxter's right arm with Pinocchio (FORMULATION.md section 1).
 
 `ArmModel` loads the URDF once and registers the two points the method needs, the tool
 ``E`` and the constraint point ``C``, as Pinocchio operational frames defined by a link
@@ -15,6 +16,7 @@ point itself (Pinocchio ``LOCAL_WORLD_ALIGNED``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Literal
 
@@ -50,7 +52,8 @@ class PointFrame:
 
 
 class ArmModel:
-    """Pinocchio model of the 7-joint arm plus named point frames.
+    """
+    Pinocchio model of the 7-joint arm plus named point frames.
 
     The model's joints must be exactly `joint_names`, in that order, so that ``q[i]`` is
     paper joint ``i + 1``.
@@ -85,7 +88,7 @@ class ArmModel:
 
     @property
     def n(self) -> int:
-        """Number of joints (7)."""
+        """Return the number of joints (7)."""
         return self.model.nq
 
     def link_frame_id(self, link: str) -> int:
@@ -129,16 +132,18 @@ class ArmModel:
         if q.shape != (self.n,):
             raise InvalidInput(f'joint configuration must have shape ({self.n},), '
                                f'got {q.shape}')
-        if not np.all(np.isfinite(q)):
+        if not math.isfinite(q.sum()):  # a NaN or an infinity anywhere makes the sum so
             raise InvalidInput(f'joint configuration has a non-finite value: {q.tolist()}')
         q.setflags(write=False)
         return q
 
-    def compute(self, q: npt.ArrayLike) -> 'KinematicState':
-        """Run forward kinematics and joint Jacobians once at ``q`` [rad]."""
+    def compute(self, q: npt.ArrayLike, hessians: bool = False) -> 'KinematicState':
+        """Run forward kinematics and joint Jacobians (and kinematic Hessians) once at ``q``."""
         q = self.check_configuration(q)
         pin.computeJointJacobians(self.model, self._data, q)
         pin.updateFramePlacements(self.model, self._data)
+        if hessians:
+            pin.computeJointKinematicHessians(self.model, self._data)
         self._generation += 1
         return KinematicState(self, q, self._generation)
 
@@ -160,6 +165,11 @@ class KinematicState:
         self._generation = generation
         self.q = q
 
+    @property
+    def data(self) -> pin.Data:
+        """Pinocchio data of this configuration (read it, do not modify it)."""
+        return self._arm._live_data(self._generation)
+
     def placement(self, frame: str) -> pin.SE3:
         """Pose of ``frame`` in the base frame ``B`` (a copy)."""
         data = self._arm._live_data(self._generation)
@@ -175,14 +185,42 @@ class KinematicState:
 
     def jacobian(self, frame: str, reference: Reference = 'local',
                  translational: bool = False) -> np.ndarray:
-        """Geometric Jacobian of ``frame``: shape (6, n) ``(v, omega)`` or (3, n) if translational.
+        r"""
+        Geometric Jacobian of ``frame``: shape (6, n) ``(v, omega)`` or (3, n) if translational.
 
-        .. math:: V = J(\\theta) \\dot\\theta
+        .. math:: V = J(\theta) \dot\theta
         """
         data = self._arm._live_data(self._generation)
         J = pin.getFrameJacobian(self._arm.model, data, self._arm.frame_id(frame),
                                  _PIN_REFERENCE[reference])
         return J[:3] if translational else J
+
+    def frame_hessian(self, frame: str) -> np.ndarray:
+        """
+        Return the derivative of the LOCAL Jacobian of ``frame``, shape (6, n, n).
+
+        ``dJ[a, j, i] = dJ[a, j] / dtheta_i``. Needs ``compute(q, hessians=True)``.
+        Pinocchio 4.1's Python binding returns the column-major tensor with row-major
+        strides; it is re-read here in Fortran order (checked against central differences in test/test_kinematics.py).
+        """
+        data = self._arm._live_data(self._generation)
+        n = self._arm.n
+        raw = pin.getFrameKinematicHessian(self._arm.model, data, self._arm.frame_id(frame),
+                                           pin.LOCAL)
+        return np.reshape(raw.ravel(order='K'), (6, n, n), order='F')
+
+    def frame_hessian_matrix(self, frame: str) -> np.ndarray:
+        """
+        Return the same derivatives as `frame_hessian`, laid out as a matrix ``D`` (n, 6 n).
+
+        ``D[i, 6 j + a] = dJ[a, j] / dtheta_i``: Pinocchio's own memory order, no copy, so a
+        weighted sum over ``(a, j)`` for every ``i`` is one matrix product ``D @ w``.
+        """
+        data = self._arm._live_data(self._generation)
+        n = self._arm.n
+        raw = pin.getFrameKinematicHessian(self._arm.model, data, self._arm.frame_id(frame),
+                                           pin.LOCAL)
+        return raw.reshape(n, 6 * n)
 
     def point_position(self, point: PointFrame) -> np.ndarray:
         """Position in ``B`` [m] of a point fixed on a link, shape (3,)."""

@@ -1,4 +1,5 @@
-"""One parameter schema for the offline tools and the ROS nodes.
+"""
+One parameter schema for the offline tools and the ROS nodes.
 
 Every parameter of ``controller_node`` is a `ParameterSpec` in `CONTROLLER_PARAMETERS`:
 name, default, description and, where one exists, a range or a set of choices. The ROS
@@ -8,10 +9,10 @@ same YAML files (``controller_node: ros__parameters:``) into a frozen `Controlle
 
 from __future__ import annotations
 
-import math
-import re
 from dataclasses import dataclass, field, replace
+import math
 from pathlib import Path
+import re
 from typing import Any, Mapping
 
 import yaml
@@ -51,7 +52,7 @@ class ParameterSpec:
 
 _S = ParameterSpec
 CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
-    _S('controller', 'closed_form', 'closed_form (paper eqs. 1-8) | qp (linearised eqs. 16-20, '
+    _S('controller', 'qp', 'closed_form (paper eqs. 1-8) | qp (linearised eqs. 16-20, '
        'OSQP) | sqp (nonlinear SLSQP reference, offline only)',
        choices=('closed_form', 'qp', 'sqp'), dynamic=True),
     _S('rate_hz', 100.0, 'control rate 1/T [Hz]; T is also the QP prediction step',
@@ -194,7 +195,8 @@ def _number(name: str, value: Any, spec: ParameterSpec, kind: type) -> float | i
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None,
                 node: str = NODE_NAME) -> ControllerConfig:
-    """Read ``node: ros__parameters:`` from a YAML file, apply ``overrides``, validate.
+    """
+    Read ``node: ros__parameters:`` from a YAML file, apply ``overrides``, validate.
 
     Raises `InvalidParameter` for a missing file, a bad layout, an unknown key or a bad
     value, naming the file and the key.
@@ -218,10 +220,10 @@ def read_node_parameters(path: str | Path, node: str) -> Mapping[str, Any]:
     if not isinstance(document, dict):
         raise InvalidParameter(f'{path}: expected a mapping with a {node!r} key')
     section = document.get(node, document.get('/**', {}))
-    if not isinstance(section, dict) or not isinstance(section.get('ros__parameters', {}),
-                                                           dict):
+    parameters = section.get('ros__parameters', {}) if isinstance(section, dict) else None
+    if not isinstance(parameters, dict):
         raise InvalidParameter(f'{path}: {node} must map to {{ros__parameters: {{...}}}}')
-    return section.get('ros__parameters', {}) or {}
+    return parameters or {}
 
 
 def parse_overrides(items: list[str] | None) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""Locate the package's shared data (URDF, configs) both when colcon- and pip-installed.
+"""
+Locate the package's shared data (URDF, configs) both when colcon- and pip-installed.
 
 A colcon (ament_python) install puts the data in ``<prefix>/share/baxter_constrained_ctrl``,
 found through the ament index. A pip install (editable or not) of this repository keeps
@@ -16,7 +17,8 @@ DEFAULT_URDF = 'baxter_right_arm.urdf'
 
 
 def share_directory() -> Path:
-    """Return the directory that holds ``urdf/`` and ``config/``.
+    """
+    Return the directory that holds ``urdf/`` and ``config/``.
 
     Order: the ament index (a colcon or apt install), then the source tree this module
     lives in (a pip editable install or a plain checkout).

@@ -1,4 +1,5 @@
-"""The paper's kinematic simulation: ``theta <- theta + theta_dot T`` over the trajectory.
+"""
+The paper's kinematic simulation: ``theta <- theta + theta_dot T`` over the trajectory.
 
 `simulate` runs one controller on one configuration and returns a `RunReport` with the
 figures of FORMULATION.md section 4 (``W_M``, ``W_C``, errors, constraint velocity,
@@ -7,8 +8,8 @@ limit violations, fallbacks, step times) and, if asked, the per-step samples.
 
 from __future__ import annotations
 
-import time
 from dataclasses import asdict, dataclass, field
+import time
 from typing import Callable
 
 import numpy as np
@@ -62,7 +63,7 @@ class RunReport:
     records: list[StepRecord] = field(default_factory=list, repr=False)
 
     def summary(self) -> dict:
-        """The report without the per-step records (JSON-ready)."""
+        """Return the report without the per-step records (JSON-ready)."""
         out = asdict(self)
         out.pop('records')
         return out
@@ -79,6 +80,7 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
     steps = int(round(config.duration / T))
     q = np.array(config.initial_joint_positions, dtype=float)
     evaluation = system.evaluate(q)
+    gradients = controller.needs_gradients
     trajectory = build_trajectory(config, evaluation.tool_position_m)
     controller.start(evaluation, trajectory)
     W_M = W_C = 0.0
@@ -97,7 +99,7 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
         command = controller.compute(evaluation, t)
         q_next = q + command.theta_dot * T
         try:
-            next_evaluation = system.evaluate(q_next)
+            next_evaluation = system.evaluate(q_next, gradients)
         except SingularConfiguration:
             next_evaluation = None
         step_times[i] = time.perf_counter() - started

@@ -1,4 +1,5 @@
-"""Desired tool trajectories ``p_d(t)``, ``p_d'(t)`` in the base frame (FORMULATION.md section 4).
+"""
+Desired tool trajectories ``p_d(t)``, ``p_d'(t)`` in the base frame (FORMULATION.md section 4).
 
 Every trajectory is relative to the tool position ``p0`` at the start of tracking and
 implements the `Trajectory` contract: ``sample(t) -> (p_d [m], p_d_dot [m/s])``, both
@@ -8,15 +9,15 @@ shape (3,), with time ``t`` [s] since the start; after ``duration_s`` it holds t
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import NamedTuple, Protocol
 
 import numpy as np
 import numpy.typing as npt
-import yaml
 from scipy.interpolate import CubicSpline
+import yaml
 
 from .errors import InvalidParameter
 
@@ -39,10 +40,11 @@ class Trajectory(Protocol):
 
 @dataclass(frozen=True)
 class Figure8:
-    """The paper's figure-8 (eq. 22), relative to ``p0``.
+    r"""
+    The paper's figure-8 (eq. 22), relative to ``p0``.
 
-    .. math:: p_d(t) = p_0 + [a_x \\sin \\omega t,\\; a_y (\\cos 2\\omega t - 1),\\;
-              a_z \\sin 2\\omega t],\\quad \\omega = 2\\pi / \\text{period}
+    .. math:: p_d(t) = p_0 + [a_x \sin \omega t,\; a_y (\cos 2\omega t - 1),\;
+              a_z \sin 2\omega t],\quad \omega = 2\pi / \text{period}
     """
 
     p0: np.ndarray
@@ -76,7 +78,8 @@ class Hold:
 
 
 class Waypoints:
-    """Timed waypoints ``(t_i, offset_i)`` relative to ``p0``, linear or cubic in time.
+    """
+    Timed waypoints ``(t_i, offset_i)`` relative to ``p0``, linear or cubic in time.
 
     The first waypoint must be at t = 0 with offset (0, 0, 0) so tracking starts where
     the tool is. Cubic interpolation is a clamped spline (zero velocity at both ends).

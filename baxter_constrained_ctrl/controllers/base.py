@@ -1,4 +1,5 @@
-"""The contract every controller implements, and what it returns.
+"""
+The contract every controller implements, and what it returns.
 
 ``start(evaluation, trajectory)`` once when tracking begins (from the measured pose),
 then ``compute(evaluation, t) -> Command`` every period with the configuration's
@@ -49,6 +50,7 @@ class Controller(Protocol):
 
     name: str
     gains: Gains
+    needs_gradients: bool        # whether compute() reads the evaluation's gradients
 
     def start(self, evaluation: Evaluation, trajectory: Trajectory) -> None:
         """Begin tracking ``trajectory`` from the configuration of ``evaluation``."""

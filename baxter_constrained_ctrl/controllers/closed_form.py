@@ -1,8 +1,9 @@
-"""The closed-form constrained-Jacobian controller (FORMULATION.md section 5, paper eqs. 1-8).
+r"""
+The closed-form constrained-Jacobian controller (FORMULATION.md section 5, paper eqs. 1-8).
 
 .. math::
-    u_c = R_E^T (K_p e + \\dot p_d), \\quad [u; \\dot\\theta_{k+1..n}] = J_{er}^+ u_c,
-    \\quad \\dot\\theta_{1..k} = M u
+    u_c = R_E^T (K_p e + \dot p_d), \quad [u; \dot\theta_{k+1..n}] = J_{er}^+ u_c,
+    \quad \dot\theta_{1..k} = M u
 
 then the whole vector is scaled down by one factor if a joint would exceed its speed
 limit or cross its angle limit within the period.
@@ -12,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constrained import Evaluation
-from ..trajectory import Trajectory
 from .base import Command, Gains, Status
 from .limits import scale_into_limits
+from ..constrained import Evaluation
+from ..trajectory import Trajectory
 
 
 NEGLIGIBLE_SCALING = 1e-5
@@ -26,6 +27,7 @@ class ClosedFormController:
     """Paper eq. 8 with the constrained Jacobian ``J_er`` and the null-space map ``M``."""
 
     name = 'closed_form'
+    needs_gradients = False
     gains: Gains
 
     def __init__(self, gains: Gains, dt_s: float, speed_limit: np.ndarray,

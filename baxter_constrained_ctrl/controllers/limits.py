@@ -1,4 +1,5 @@
-"""Uniform scaling of a joint-velocity command into speed and angle limits.
+"""
+Uniform scaling of a joint-velocity command into speed and angle limits.
 
 Scaling the whole vector by one factor ``f`` in [0, 1] keeps its direction and keeps the
 chain constraint exactly (``H J_C (f theta_dot) = f H J_C theta_dot``), which clipping
@@ -23,10 +24,13 @@ class Scaled(NamedTuple):
 def scale_into_limits(theta_dot: np.ndarray, q: np.ndarray, dt_s: float,
                       speed_limit: np.ndarray, lower: np.ndarray,
                       upper: np.ndarray) -> Scaled:
-    """Return ``f theta_dot`` with the largest ``f`` in [0, 1] that keeps every joint within
+    r"""
+    Return ``f theta_dot`` with the largest ``f`` in [0, 1] that keeps every joint in limits.
 
-    .. math:: |f \\dot\\theta_i| \\le \\dot\\theta^{max}_i,\\quad
-              \\theta^-_i \\le \\theta_i + f \\dot\\theta_i T \\le \\theta^+_i
+    The limits, for every joint i:
+
+    .. math:: |f \dot\theta_i| \le \dot\theta^{max}_i,\quad
+              \theta^-_i \le \theta_i + f \dot\theta_i T \le \theta^+_i
 
     A joint already outside its angle range may only move back towards it; if the command
     moves it further out, ``f = 0`` (halt). Non-finite commands give ``f = 0``.

@@ -1,4 +1,5 @@
-"""The linearised multiobjective QP, solved with OSQP every period (FORMULATION.md section 6).
+r"""
+The linearised multiobjective QP, solved with OSQP every period (FORMULATION.md section 6).
 
 Decision variables ``x = [z; s]``: the chain constraint (18) is eliminated by writing
 ``theta_dot = Z z`` with ``Z = blkdiag(N, I)``, ``N`` an orthonormal basis of
@@ -6,8 +7,8 @@ null(H J_C), so ``H J_C theta_dot = 0`` holds to rounding, not to the solver tol
 ``s >= 0`` is the slack of the error bound (17). Since ``Z^T Z = I``:
 
 .. math::
-    \\min_{z, s}\\; \\tfrac12 \\lambda \\|z\\|^2 - T g^T Z z + \\rho \\|s\\|^2,\\quad
-    g = \\alpha \\nabla w_M / s_M + (1 - \\alpha) \\nabla w_C^\\mu / s_C
+    \min_{z, s}\; \tfrac12 \lambda \|z\|^2 - T g^T Z z + \rho \|s\|^2,\quad
+    g = \alpha \nabla w_M / s_M + (1 - \alpha) \nabla w_C^\mu / s_C
 
 subject to ``-delta - s <= d - J_p T Z z <= delta + s`` (17) with
 ``d = p_d(t + T) - p(theta)``, ``max((theta^- - theta)/T, -v) <= Z z <=
@@ -22,10 +23,10 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from ..constrained import Evaluation
-from ..trajectory import Trajectory
 from .base import Command, Gains, Status
 from .closed_form import ClosedFormController, limit
+from ..constrained import Evaluation
+from ..trajectory import Trajectory
 
 _INF = np.inf
 ANGLE_MARGIN_RAD = 1e-4
@@ -36,6 +37,7 @@ class QPController:
     """Paper eqs. 16-20 linearised at the current configuration, OSQP with warm start."""
 
     name = 'qp'
+    needs_gradients = True
     gains: Gains
 
     def __init__(self, gains: Gains, dt_s: float, n: int, k: int, m: int,
@@ -51,9 +53,9 @@ class QPController:
         self.speed_limit = np.asarray(speed_limit, dtype=float)
         self.scaling = scaling
         self.singular_sigma_min_m = singular_sigma_min_m
-        self.fallback = ClosedFormController(gains, dt_s, np.minimum(self.speed_box,
-                                                                    self.speed_limit),
-                                             lower, upper, singular_sigma_min_m)
+        box = np.minimum(self.speed_box, self.speed_limit)
+        self.fallback = ClosedFormController(gains, dt_s, box, lower, upper,
+                                             singular_sigma_min_m)
         self.scale_M = self.scale_C = 1.0
         self.trajectory: Trajectory | None = None
         self.fallbacks = 0

@@ -1,0 +1,46 @@
+# Defaults of controller_node (and of the offline tools: simulate, sweep, bench, replay).
+# Units: s, Hz, m, rad, rad/s. `ros2 run baxter_constrained_ctrl controller_node
+#   --ros-args --params-file config/controller.yaml`
+controller_node:
+  ros__parameters:
+    controller: qp                  # closed_form | qp   (sqp: offline reference only)
+    rate_hz: 100.0                  # control rate 1/T
+    alpha: 0.5                      # QP weight: 1 -> w_M only, 0 -> w_C only
+    kp: 10.0                        # closed-form gain K_p [1/s]
+    delta: 0.001                    # QP bound on the predicted error per axis [m]
+    qp_lambda: 0.01                 # QP regularisation on |theta_dot|^2
+    qp_rho: 1.0e12                  # QP slack weight
+    qp_speed_limit: 1.0             # QP search box [rad/s]
+    qp_max_iter: 4000
+    scaling: normalized             # normalized | raw
+    wc_damping: 0.01                # mu of w_C^mu (QP objective only) [m]
+    constrained_jacobian: paper     # paper | nullspace
+    singular_sigma_min: 0.001       # halt below this singular value of J_C / J_er [m]
+    trajectory: figure8             # figure8 | hold | waypoints
+    figure8_amplitude: [0.015, 0.066, 0.030]
+    figure8_period: 40.0
+    duration: 40.0
+    waypoints_file: ''
+    waypoints_interpolation: linear
+    initial_joint_positions: [0.0, -0.5235987755982988, 1.5707963267948966, 0.7853981633974483,
+                              -1.0471975511965976, 0.7853981633974483, 0.0]
+    joints: [right_s0, right_s1, right_e0, right_e1, right_w0, right_w1, right_w2]
+    tool_link: right_hand
+    tool_offset: [0.0, 0.0, 0.051675]
+    constraint_link: right_lower_elbow
+    constraint_offset: [0.05, 0.0, 0.0]
+    constraint_k: 4
+    constraint_normals: [0.0, 1.0, 0.0]
+    joint_state_topic: /robot/joint_states
+    command_topic: /right_arm_velocity_controller/commands
+    command_type: float64_array     # float64_array | joint_state
+    joint_state_timeout: 0.1
+    autostart: true
+
+mock_baxter:
+  ros__parameters:
+    publish_rate_hz: 100.0
+    integration_rate_hz: 1000.0
+    command_timeout: 0.2
+    initial_joint_positions: [0.0, -0.5235987755982988, 1.5707963267948966, 0.7853981633974483,
+                              -1.0471975511965976, 0.7853981633974483, 0.0]

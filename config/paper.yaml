@@ -1,0 +1,22 @@
+# The paper's reproduction settings (Cardoso & Lizarralde 2017, FORMULATION.md sections 4-6):
+# theta(0), T = 0.01 s, the 40 s figure-8 (eq. 22), raw scaling, QP speed box +-1 rad/s.
+controller_node:
+  ros__parameters:
+    controller: qp
+    rate_hz: 100.0
+    alpha: 0.5
+    kp: 10.0
+    delta: 0.001
+    qp_speed_limit: 1.0
+    scaling: raw
+    trajectory: figure8
+    figure8_amplitude: [0.015, 0.066, 0.030]
+    figure8_period: 40.0
+    duration: 40.0
+    initial_joint_positions: [0.0, -0.5235987755982988, 1.5707963267948966, 0.7853981633974483,
+                              -1.0471975511965976, 0.7853981633974483, 0.0]
+
+mock_baxter:
+  ros__parameters:
+    initial_joint_positions: [0.0, -0.5235987755982988, 1.5707963267948966, 0.7853981633974483,
+                              -1.0471975511965976, 0.7853981633974483, 0.0]

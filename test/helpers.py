@@ -1,0 +1,34 @@
+"""Shared helpers of the tests: the paper pose, random poses, central differences."""
+
+from __future__ import annotations
+
+from baxter_constrained_ctrl.params import load_config, PAPER_THETA0
+import numpy as np
+
+THETA0 = np.array(PAPER_THETA0)
+
+
+def random_configurations(arm, count: int, seed: int = 0, margin: float = 0.0) -> np.ndarray:
+    """``count`` uniform configurations within the arm's angle limits (minus ``margin``)."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(arm.lower_limits_rad + margin, arm.upper_limits_rad - margin,
+                       size=(count, arm.n))
+
+
+def central_difference(f, q: np.ndarray, step: float = 1e-6) -> np.ndarray:
+    """
+    Central differences of ``f`` (scalar or array valued) w.r.t. every entry of ``q``.
+
+    Returns shape ``f(q).shape + (n,)``.
+    """
+    columns = []
+    for i in range(q.size):
+        dq = np.zeros(q.size)
+        dq[i] = step
+        columns.append((np.asarray(f(q + dq)) - np.asarray(f(q - dq))) / (2 * step))
+    return np.stack(columns, axis=-1)
+
+
+def default_config(**overrides):
+    """Return the built-in defaults with ``overrides`` applied."""
+    return load_config(None, overrides)
