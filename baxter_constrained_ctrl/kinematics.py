@@ -201,7 +201,8 @@ class KinematicState:
 
         ``dJ[a, j, i] = dJ[a, j] / dtheta_i``. Needs ``compute(q, hessians=True)``.
         Pinocchio 4.1's Python binding returns the column-major tensor with row-major
-        strides; it is re-read here in Fortran order (checked against central differences in test/test_kinematics.py).
+        strides; it is re-read here in Fortran order (checked against central differences
+        in test/test_kinematics.py).
         """
         data = self._arm._live_data(self._generation)
         n = self._arm.n
