@@ -150,7 +150,7 @@ class QPController:
         self._u[3:6] = d + delta
         self._l[6:6 + n], self._u[6:6 + n] = lo, hi
         self.solver.update(q=self._q, l=self._l, u=self._u, Ax=A[self._A_index])
-        result = self.solver.solve()
+        result = self.solver.solve(raise_error=False)
         if result.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
             return self._fallback(evaluation, t, f'OSQP: {result.info.status}')
         z = result.x[:nz]
