@@ -72,6 +72,8 @@ setup(
     entry_points={
         'console_scripts': [
             'baxter_ctrl = baxter_constrained_ctrl.cli:main',
+            'controller_node = baxter_constrained_ctrl.nodes.controller_node:main',
+            'mock_baxter = baxter_constrained_ctrl.nodes.mock_baxter:main',
         ],
     },
 )

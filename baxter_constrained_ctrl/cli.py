@@ -98,6 +98,57 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Mock + controller in separate processes over DDS, recorded, summarised."""
+    from .demo import run_demo
+    result = run_demo(args.config, args.duration, args.bag)
+    print(_analysis_summary(result))
+    ok = (result['max_abs_error_mm'] is not None and result['joint_limit_violations'] == 0
+          and result['speed_limit_violations'] == 0)
+    return 0 if ok else 1
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    """Recompute a recorded run from its joint states and check what the node published."""
+    from .analysis import analyze_bag
+    result = analyze_bag(args.bag, args.config)
+    if args.plots:
+        from .plots import plot_run
+        result['plots'] = plot_run(args.bag, args.plots, args.config)
+    if args.json:
+        _write_json(result, args.json)
+    print(_analysis_summary(result))
+    return 0
+
+
+def _analysis_summary(r: dict) -> str:
+    st = r['step_time_ms']
+    rate = r['command_rate_hz']
+    lines = [
+        f"run of {r['duration_s']:.1f} s, {r['samples']} joint states, {r['commands']} commands"
+        + (f' at {rate:.1f} Hz (period jitter {r["command_period_jitter_ms"]:.3f} ms)'
+           if rate else ''),
+        f"W_M = {r['W_M']:.4f}  W_C = {r['W_C']:.2f}  (recomputed from the joint states)",
+        f"max |e| = {r['max_abs_error_mm']:.3f} mm, rms per axis "
+        f"{', '.join(f'{v:.3f}' for v in r['error_rms_mm'])} mm",
+        f"max |n.v_C| = {r['max_constraint_velocity_mm_s']:.3e} mm/s (joint velocities), "
+        f"{r['max_constraint_velocity_fd_mm_s']:.3e} mm/s (position differences)",
+        f"joint-limit violations {r['joint_limit_violations']}, speed-limit violations "
+        f"{r['speed_limit_violations']}, QP fallbacks {r['fallbacks']}",
+    ]
+    if st['median'] is not None:
+        lines.append(f"step time {st['median']:.3f} / {st['p99']:.3f} / {st['max']:.3f} ms "
+                     '(median / p99 / max)')
+    d = r['disagreement']
+    lines.append(f"node vs recomputation: tool {d['tool_position_mm']:.2e} mm, w_M "
+                 f"{d['w_M_relative']:.1e}, w_C {d['w_C_relative']:.1e} (relative)")
+    if 'bag' in r:
+        lines.append(f"bag: {r['bag']}")
+    if not r.get('complete', True):
+        lines.append(f"WARNING: bag incomplete, analysed what could be read: {r['read_error']}")
+    return '\n'.join(lines)
+
+
 def _plain_summary(summary: dict) -> str:
     st = summary['step_time_ms']
     return (f"{summary['controller']} alpha={summary['alpha']:g} ({summary['scaling']}, "
@@ -164,12 +215,21 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_options(p)
     p.set_defaults(handler=cmd_bench)
 
-    for register in _EXTRA_COMMANDS:
-        register(sub)
+    p = sub.add_parser('demo', help='mock Baxter + controller_node over DDS, recorded')
+    p.add_argument('--config', help='parameter YAML for both nodes (default '
+                   'config/controller.yaml)')
+    p.add_argument('--duration', type=float, help='trajectory duration [s] (default: the '
+                   "file's)")
+    p.add_argument('--bag', metavar='DIR', help='bag directory (default out/demo-<time>)')
+    p.set_defaults(handler=cmd_demo)
+
+    p = sub.add_parser('analyze', help='recompute and check a recorded run')
+    p.add_argument('bag', metavar='BAG', help='rosbag2 directory')
+    p.add_argument('--config', help="settings of the run (default: the bag's parameters.yaml)")
+    p.add_argument('--json', metavar='FILE')
+    p.add_argument('--plots', metavar='DIR', help='write the paper-style figures as PNG')
+    p.set_defaults(handler=cmd_analyze)
     return parser
-
-
-_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
 
 
 def main(argv: list[str] | None = None) -> int:

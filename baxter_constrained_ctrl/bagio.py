@@ -1,0 +1,149 @@
+"""
+rosbag2 bags as Jazzy writes them: a directory with ``metadata.yaml`` and an MCAP file.
+
+Writing and reading use `rosbags` (storage ``mcap``, serialization ``cdr``, rosbag2
+metadata version 9 with topic types and offered QoS profiles). A live recorder hands
+already serialised CDR bytes to `BagWriter.write`; the offline simulation serialises
+the same message types with the ``ros2_jazzy`` typestore, so both bags hold the same
+topics and are analysed by the same tool.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterator, NamedTuple
+
+import numpy as np
+from rosbags.interfaces import (
+    Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime)
+from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.typesys import get_typestore, Stores
+
+from .errors import BagError
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+CONTROLLER = '/controller_node'
+TOPICS: dict[str, str] = {
+    '/robot/joint_states': 'sensor_msgs/msg/JointState',
+    '/right_arm_velocity_controller/commands': 'std_msgs/msg/Float64MultiArray',
+    f'{CONTROLLER}/desired_tool_position': 'geometry_msgs/msg/PointStamped',
+    f'{CONTROLLER}/tool_position': 'geometry_msgs/msg/PointStamped',
+    f'{CONTROLLER}/metrics': 'sensor_msgs/msg/JointState',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+"""Every topic a run records, with its type."""
+
+_INFINITE = QosTime(sec=9223372036, nsec=854775807)
+
+
+def qos(reliable: bool = True, depth: int = 10) -> Qos:
+    """Return a volatile keep-last QoS profile as rosbag2 records it in metadata.yaml."""
+    return Qos(history=QosHistory.KEEP_LAST, depth=depth,
+               reliability=QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
+               durability=QosDurability.VOLATILE, deadline=_INFINITE, lifespan=_INFINITE,
+               liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=_INFINITE,
+               avoid_ros_namespace_conventions=False)
+
+
+class BagWriter:
+    """Write CDR messages of `TOPICS` to a new rosbag2 MCAP directory; close() finalises."""
+
+    def __init__(self, path: str | Path, topics: dict[str, str] | None = None) -> None:
+        self.path = Path(path)
+        if self.path.exists():
+            raise BagError(f'{self.path} exists already; rosbag2 writes into a new directory')
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        try:
+            self._writer.open()
+        except WriterError as exc:
+            raise BagError(f'cannot create bag {self.path}: {exc}') from None
+        self._connections = {
+            topic: self._writer.add_connection(topic, msgtype, typestore=TYPESTORE,
+                                               offered_qos_profiles=[qos()])
+            for topic, msgtype in (topics or TOPICS).items()}
+        self.count = 0
+        self._closed = False
+
+    def write(self, topic: str, timestamp_ns: int, cdr: bytes) -> None:
+        """Append one serialised message received at ``timestamp_ns`` [ns]."""
+        self._writer.write(self._connections[topic], int(timestamp_ns), cdr)
+        self.count += 1
+
+    def write_message(self, topic: str, timestamp_ns: int, msg) -> None:
+        """Serialise a `TYPESTORE` message and append it."""
+        self.write(topic, timestamp_ns,
+                   TYPESTORE.serialize_cdr(msg, self._connections[topic].msgtype))
+
+    def close(self) -> None:
+        """Write the MCAP summary and metadata.yaml (safe to call twice)."""
+        if not self._closed:
+            self._closed = True
+            self._writer.close()
+
+    def __enter__(self) -> 'BagWriter':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class BagMessage(NamedTuple):
+    """One message read back: topic, deserialised message, receive time [ns]."""
+
+    topic: str
+    msg: object
+    timestamp_ns: int
+
+
+def read_bag(path: str | Path, topics: list[str] | None = None) -> Iterator[BagMessage]:
+    """Yield the messages of a rosbag2 directory in time order; `BagError` if unreadable."""
+    path = Path(path)
+    if not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path} is not a rosbag2 directory (no metadata.yaml)')
+    try:
+        with Reader(path) as reader:
+            connections = [c for c in reader.connections
+                           if topics is None or c.topic in topics]
+            for connection, timestamp, raw in reader.messages(connections=connections):
+                try:
+                    msg = TYPESTORE.deserialize_cdr(raw, connection.msgtype)
+                except Exception as exc:  # noqa: B902 - any decoding failure is a bad bag
+                    raise BagError(f'{path}: cannot decode a {connection.msgtype} message on '
+                                   f'{connection.topic}: {exc}') from None
+                yield BagMessage(connection.topic, msg, timestamp)
+    except ReaderError as exc:
+        raise BagError(f'{path}: unreadable bag: {exc}') from None
+    except (OSError, ValueError, KeyError, EOFError) as exc:
+        raise BagError(f'{path}: truncated or corrupt bag ({type(exc).__name__}: {exc})') \
+            from None
+
+
+def _stamp(t_ns: int):
+    Time = TYPESTORE.types['builtin_interfaces/msg/Time']
+    return Time(sec=int(t_ns // 1_000_000_000), nanosec=int(t_ns % 1_000_000_000))
+
+
+def _header(t_ns: int, frame: str = ''):
+    return TYPESTORE.types['std_msgs/msg/Header'](stamp=_stamp(t_ns), frame_id=frame)
+
+
+def joint_state(t_ns: int, names, position=(), velocity=()):
+    """Build a sensor_msgs/JointState of the typestore."""
+    return TYPESTORE.types['sensor_msgs/msg/JointState'](
+        header=_header(t_ns), name=list(names), position=np.asarray(position, float),
+        velocity=np.asarray(velocity, float), effort=np.zeros(0))
+
+
+def point_stamped(t_ns: int, p, frame: str = 'right_arm_mount'):
+    """Build a geometry_msgs/PointStamped of the typestore."""
+    Point = TYPESTORE.types['geometry_msgs/msg/Point']
+    return TYPESTORE.types['geometry_msgs/msg/PointStamped'](
+        header=_header(t_ns, frame), point=Point(x=float(p[0]), y=float(p[1]), z=float(p[2])))
+
+
+def float64_array(values):
+    """Build a std_msgs/Float64MultiArray of the typestore (empty layout, like ROS)."""
+    Layout = TYPESTORE.types['std_msgs/msg/MultiArrayLayout']
+    return TYPESTORE.types['std_msgs/msg/Float64MultiArray'](
+        layout=Layout(dim=[], data_offset=0), data=np.asarray(values, float))

@@ -1,0 +1,242 @@
+"""
+The controller node's logic without ROS: input checks, watchdog, state machine, one step.
+
+`ControlLoop` receives joint states (names, positions, velocities, stamp), is started and
+stopped, and at every period returns a `LoopOutput`: the 7 joint velocities to publish
+(zeros unless tracking with good, fresh input), the mode, the active faults by name, and
+the metrics. The ROS node only converts messages to these calls and back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+import time
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from .constrained import Evaluation
+from .controllers.base import Controller, Status
+from .errors import BaxterCtrlError, SingularConfiguration
+from .factory import build_constrained_arm, build_controller, build_trajectory, gains_of
+from .params import ControllerConfig
+from .trajectory import Trajectory
+
+IDLE, TRACKING, DONE = 'idle', 'tracking', 'done'
+ANGLE_INPUT_TOL_RAD = 0.05
+"""Measured angles further than this outside the limits are treated as invalid input."""
+NEAR_LIMIT_RAD = 0.05
+"""A joint closer than this to an angle limit is reported as near_joint_limit."""
+
+
+class Fault(NamedTuple):
+    """A degraded state by name, with the reason (names listed in `FAULT_NAMES`)."""
+
+    name: str
+    message: str
+
+
+FAULT_NAMES = ('stale_input', 'invalid_input', 'qp_fallback', 'speed_scaled',
+               'near_joint_limit', 'near_singularity')
+
+
+class LoopOutput(NamedTuple):
+    """What one period produces (SI units)."""
+
+    theta_dot: np.ndarray              # (7,) [rad/s], in the `joints` order
+    mode: str                          # idle | tracking | done
+    faults: tuple[Fault, ...]
+    metrics: dict[str, float]          # empty unless tracking
+    desired_position_m: np.ndarray | None
+    tool_position_m: np.ndarray | None
+    input_age_s: float                 # age of the joint state used [s] (inf if none)
+    input_stamp_ns: int                # header stamp of the joint state used [ns] (-1 if none)
+
+
+@dataclass
+class _Input:
+    q: np.ndarray
+    stamp_ns: int
+    received_s: float
+
+
+@dataclass
+class ControlLoop:
+    """One controller, one trajectory, the latest valid joint state, and the watchdog."""
+
+    config: ControllerConfig
+    mode: str = IDLE
+    fallbacks: int = 0
+    _input: _Input | None = None
+    _input_fault: Fault | None = None
+    _last_stamp_ns: int | None = None
+    _start_s: float = 0.0
+    _trajectory: Trajectory | None = None
+    _controller: Controller | None = None
+    _stale: bool = False
+    _index: dict[str, int] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.system = build_constrained_arm(self.config)
+        self.joints = tuple(self.config.joints)
+        self._controller = build_controller(self.config, self.system)
+        if self._controller.name == 'sqp':
+            raise BaxterCtrlError('controller sqp is an offline reference; use closed_form or qp')
+
+    # --- input -------------------------------------------------------------------------
+    def on_joint_state(self, names: Sequence[str], positions: Sequence[float],
+                       stamp_ns: int, now_s: float) -> Fault | None:
+        """Check and keep a joint state (header stamp [ns]); return the fault if refused."""
+        fault = self._check(list(names), positions, stamp_ns)
+        self._input_fault = fault
+        if fault is None:
+            q = np.array([positions[self._index_of(names)[j]] for j in self.joints], float)
+            self._input = _Input(q, stamp_ns, now_s)
+            self._last_stamp_ns = stamp_ns
+        return fault
+
+    def _index_of(self, names: Sequence[str]) -> dict[str, int]:
+        return {name: i for i, name in enumerate(names)}
+
+    def _check(self, names: list[str], positions: Sequence[float],
+               stamp_ns: int) -> Fault | None:
+        bad = lambda why: Fault('invalid_input', why)  # noqa: E731
+        if len(names) == 0:
+            return bad('empty joint state')
+        if len(names) != len(positions):
+            return bad(f'{len(names)} names but {len(positions)} positions')
+        if len(set(names)) != len(names):
+            duplicated = sorted({n for n in names if names.count(n) > 1})
+            return bad(f'duplicate joint names {duplicated}')
+        missing = [j for j in self.joints if j not in names]
+        if missing:
+            return bad(f'missing arm joints {missing}')
+        index = self._index_of(names)
+        q = np.array([positions[index[j]] for j in self.joints], dtype=float)
+        if not np.all(np.isfinite(q)):
+            return bad(f'non-finite arm joint position {q.tolist()}')
+        arm = self.system.arm
+        outside = (q < arm.lower_limits_rad - ANGLE_INPUT_TOL_RAD) | (
+            q > arm.upper_limits_rad + ANGLE_INPUT_TOL_RAD)
+        if np.any(outside):
+            which = [self.joints[i] for i in np.flatnonzero(outside)]
+            return bad(f'positions outside the joint limits: {which}')
+        if self._last_stamp_ns is not None and stamp_ns < self._last_stamp_ns:
+            return bad('timestamp went backwards by '
+                       f'{(self._last_stamp_ns - stamp_ns) * 1e-9:.6f} s')
+        return None
+
+    # --- commands from the services / parameters ----------------------------------------
+    def start(self, now_s: float) -> str:
+        """Begin the trajectory from the latest valid pose; return why not, or ''."""
+        if self._input is None or self._is_stale(now_s):
+            return 'no fresh valid joint state to start from'
+        try:
+            evaluation = self.system.evaluate(self._input.q, self._controller.needs_gradients)
+        except SingularConfiguration as exc:
+            return f'cannot start: {exc}'
+        self._trajectory = build_trajectory(self.config, evaluation.tool_position_m)
+        self._controller.start(evaluation, self._trajectory)
+        self._start_s = now_s
+        self.mode = TRACKING
+        return ''
+
+    def stop(self) -> None:
+        """Zero velocity, idle."""
+        self.mode = IDLE
+
+    def update(self, **changes) -> None:
+        """Apply validated run-time changes (alpha, kp, delta, controller) from next period."""
+        self.config = self.config.with_values(**changes)
+        if 'controller' in changes and changes['controller'] != self._controller.name:
+            self._controller = build_controller(self.config, self.system)
+            if self.mode == TRACKING and self._input is not None:
+                evaluation = self.system.evaluate(self._input.q,
+                                                  self._controller.needs_gradients)
+                self._controller.start(evaluation, self._trajectory)
+        self._controller.gains = gains_of(self.config)
+
+    @property
+    def controller_name(self) -> str:
+        """Return the name of the controller in use."""
+        return self._controller.name
+
+    # --- one period ----------------------------------------------------------------------
+    def _is_stale(self, now_s: float) -> bool:
+        return self._input is None or now_s - self._input.received_s > \
+            self.config.joint_state_timeout
+
+    def step(self, now_s: float) -> LoopOutput:
+        """Compute this period's command (zeros unless tracking on fresh, valid input)."""
+        started = time.perf_counter()
+        zeros = np.zeros(len(self.joints))
+        faults: list[Fault] = []
+        age = math.inf if self._input is None else now_s - self._input.received_s
+        stamp = -1 if self._input is None else self._input.stamp_ns
+        if self._input_fault is not None:
+            faults.append(self._input_fault)
+        if self._is_stale(now_s):
+            faults.append(Fault('stale_input', 'no joint state for '
+                                f'{age:.3f} s (> {self.config.joint_state_timeout:g} s)'))
+            if self.mode == TRACKING:
+                self.mode = IDLE               # restart from the new pose when input returns
+            self._stale = True
+        elif self._stale and self.config.autostart and self._input_fault is None:
+            self._stale = False
+            self.start(now_s)
+        elif self._stale:
+            self._stale = False
+        if self.mode == IDLE and self.config.autostart and not faults and \
+                self._trajectory is None:
+            self.start(now_s)
+        if self.mode != TRACKING or faults:
+            return LoopOutput(zeros, self.mode, tuple(faults), {}, None, None, age, stamp)
+        t = now_s - self._start_s
+        if t > self._trajectory.duration_s:
+            self.mode = DONE
+            return LoopOutput(zeros, self.mode, tuple(faults), {}, None, None, age, stamp)
+        try:
+            evaluation = self.system.evaluate(self._input.q, self._controller.needs_gradients)
+        except SingularConfiguration as exc:
+            faults.append(Fault('near_singularity', str(exc)))
+            return LoopOutput(zeros, self.mode, tuple(faults), {}, None, None, age, stamp)
+        command = self._controller.compute(evaluation, t)
+        faults.extend(self._command_faults(command, evaluation))
+        theta_dot = command.theta_dot
+        if not np.all(np.isfinite(theta_dot)):        # never publish a NaN
+            faults.append(Fault('invalid_input', 'controller produced a non-finite command'))
+            theta_dot = zeros
+        p_d = self._trajectory.sample(t).position_m
+        error = p_d - evaluation.tool_position_m
+        metrics = {
+            'w_M': evaluation.w_M, 'w_C': evaluation.w_C,
+            'constraint_velocity_mm_s':
+                float(np.abs(evaluation.constraint_velocity(theta_dot)).max()) * 1e3,
+            'error_x_mm': error[0] * 1e3, 'error_y_mm': error[1] * 1e3,
+            'error_z_mm': error[2] * 1e3, 'error_norm_mm': float(np.linalg.norm(error)) * 1e3,
+            'step_time_ms': (time.perf_counter() - started) * 1e3,
+            'input_age_ms': age * 1e3, 't_s': t, 'alpha': self.config.alpha,
+            'fallbacks': float(self.fallbacks),
+        }
+        return LoopOutput(theta_dot, self.mode, tuple(faults), metrics, p_d,
+                          evaluation.tool_position_m, age, stamp)
+
+    def _command_faults(self, command, evaluation: Evaluation) -> list[Fault]:
+        faults = []
+        if command.status is Status.FALLBACK:
+            self.fallbacks += 1
+            faults.append(Fault('qp_fallback', command.detail))
+        elif command.status is Status.SPEED_SCALED:
+            faults.append(Fault('speed_scaled', command.detail))
+        elif command.status is Status.LIMIT_SCALED:
+            faults.append(Fault('near_joint_limit', command.detail))
+        elif command.status is Status.SINGULAR:
+            faults.append(Fault('near_singularity', command.detail))
+        arm = self.system.arm
+        near = np.minimum(evaluation.q - arm.lower_limits_rad, arm.upper_limits_rad - evaluation.q)
+        if np.any(near < NEAR_LIMIT_RAD) and command.status is not Status.LIMIT_SCALED:
+            which = [self.joints[i] for i in np.flatnonzero(near < NEAR_LIMIT_RAD)]
+            faults.append(Fault('near_joint_limit', f'within {NEAR_LIMIT_RAD} rad of a limit: '
+                                f'{which}'))
+        return faults

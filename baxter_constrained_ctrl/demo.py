@@ -1,0 +1,110 @@
+"""
+``baxter_ctrl demo``: mock Baxter and the controller as separate processes, recorded.
+
+What a launch file would do: start ``mock_baxter`` and ``controller_node`` (each its own
+process, the same parameter file), record every topic into a rosbag2 MCAP bag from this
+process, wait for the trajectory to finish, stop both with SIGINT (the controller sends
+a last zero command), and print the run's summary recomputed from the bag. DDS discovery
+is kept on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST): the demo never needs
+the network.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+import tempfile
+import time
+
+import yaml
+
+from .errors import BaxterCtrlError
+from .params import load_config, NODE_NAME, read_node_parameters
+from .resources import config_path
+
+STARTUP_TIMEOUT_S = 30.0
+
+
+def _parameter_file(config_file: Path, duration_s: float | None, directory: Path) -> Path:
+    """Write the parameter file both nodes get: ``config_file`` with the demo's overrides."""
+    document = yaml.safe_load(config_file.read_text()) or {}
+    controller = dict(read_node_parameters(config_file, NODE_NAME))
+    controller['autostart'] = True
+    if duration_s is not None:
+        controller['duration'] = float(duration_s)
+    document[NODE_NAME] = {'ros__parameters': controller}
+    load_config(None, controller)                    # refuse a bad file before starting
+    path = directory / 'demo_parameters.yaml'
+    path.write_text(yaml.safe_dump(document))
+    return path
+
+
+def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
+             log=print) -> dict:
+    """Run the demo; return the analysis of its bag (raises `BaxterCtrlError` on failure)."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env = dict(os.environ)
+    import rclpy
+    from .analysis import analyze_bag
+    from .bagio import BagWriter
+    from .nodes.recorder import BagRecorder
+
+    config_file = Path(config_file) if config_file else config_path('controller')
+    bag_path = Path(bag) if bag else Path('out') / time.strftime('demo-%Y%m%d-%H%M%S')
+    with tempfile.TemporaryDirectory() as tmp:
+        params = _parameter_file(config_file, duration_s, Path(tmp))
+        duration = load_config(params).duration
+        writer = BagWriter(bag_path)
+        (bag_path / 'parameters.yaml').write_text(params.read_text())
+        rclpy.init(args=[])
+        recorder = BagRecorder(writer)
+        children: list[subprocess.Popen] = []
+        try:
+            for module in ('mock_baxter', 'controller_node'):
+                children.append(subprocess.Popen(
+                    [sys.executable, '-m', f'baxter_constrained_ctrl.nodes.{module}',
+                     '--ros-args', '--params-file', str(params)], env=env))
+            log(f'demo: mock_baxter and controller_node started (pids '
+                f'{", ".join(str(c.pid) for c in children)}); recording to {bag_path}')
+            _spin_until_done(recorder, children, duration, log)
+        finally:
+            for child in reversed(children):
+                _stop(child)
+            recorder.destroy_node()
+            rclpy.try_shutdown()
+            writer.close()
+    log(f'demo: {writer.count} messages recorded in {bag_path}')
+    result = analyze_bag(bag_path)
+    result['bag'] = str(bag_path)
+    return result
+
+
+def _spin_until_done(recorder, children, duration_s: float, log) -> None:
+    import rclpy
+    started = time.monotonic()
+    deadline = started + duration_s + STARTUP_TIMEOUT_S
+    last_report = started
+    while time.monotonic() < deadline:
+        rclpy.spin_once(recorder, timeout_sec=0.05)
+        for child in children:
+            if child.poll() is not None:
+                raise BaxterCtrlError(f'a node exited early with status {child.returncode}')
+        commands = recorder.writer.count
+        if recorder.finished:
+            return
+        if time.monotonic() - last_report > 5.0:
+            last_report = time.monotonic()
+            log(f'demo: {last_report - started:5.1f} s, {commands} messages recorded')
+    raise BaxterCtrlError(f'the run did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s')
+
+
+def _stop(child: subprocess.Popen) -> None:
+    if child.poll() is None:
+        child.send_signal(2)            # SIGINT, as Ctrl-C
+        try:
+            child.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()

@@ -1,0 +1,67 @@
+"""
+A kinematic stand-in for Baxter's arm: integrates velocity commands like the robot does.
+
+Commanded right-arm velocities are clamped to the speed limits of FORMULATION.md
+section 1 and integrated ``theta <- theta + theta_dot dt``, with the angles clamped to
+their limits; as on Baxter, the arm stops when no command has arrived for
+``command_timeout_s`` (0.2 s). Every other joint of Baxter is reported and stays put.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import InvalidInput
+from .kinematics import ArmModel
+
+BAXTER_JOINTS: tuple[str, ...] = (
+    'head_nod', 'head_pan',
+    'left_e0', 'left_e1', 'left_s0', 'left_s1', 'left_w0', 'left_w1', 'left_w2',
+    'l_gripper_l_finger_joint', 'l_gripper_r_finger_joint',
+    'right_e0', 'right_e1', 'right_s0', 'right_s1', 'right_w0', 'right_w1', 'right_w2',
+    'r_gripper_l_finger_joint', 'r_gripper_r_finger_joint', 'torso_t0')
+"""Every joint Baxter publishes on /robot/joint_states, in Baxter's (alphabetical) order."""
+
+
+@dataclass
+class MockArm:
+    """Integrator of right-arm velocity commands with Baxter's limits and timeout."""
+
+    arm: ArmModel
+    q: np.ndarray
+    command_timeout_s: float = 0.2
+    velocity: np.ndarray = field(init=False)
+    _last_command_s: float = field(default=-np.inf, init=False)
+    clamped_speed: int = field(default=0, init=False)
+    timeouts: int = field(default=0, init=False)
+
+    def __post_init__(self) -> None:
+        self.q = self.arm.check_configuration(self.q).copy()
+        self.q = np.clip(self.q, self.arm.lower_limits_rad, self.arm.upper_limits_rad)
+        self.velocity = np.zeros(self.arm.n)
+
+    def command(self, theta_dot: npt.ArrayLike, now_s: float) -> None:
+        """Take a velocity command [rad/s] (arm joint order); non-finite ones are refused."""
+        theta_dot = np.asarray(theta_dot, dtype=float)
+        if theta_dot.shape != (self.arm.n,) or not np.all(np.isfinite(theta_dot)):
+            raise InvalidInput(f'velocity command must be {self.arm.n} finite numbers, got '
+                               f'{theta_dot.tolist()}')
+        limit = self.arm.speed_limits_rad_s
+        if np.any(np.abs(theta_dot) > limit):
+            self.clamped_speed += 1
+        self.velocity = np.clip(theta_dot, -limit, limit)
+        self._last_command_s = now_s
+
+    def integrate(self, now_s: float, dt_s: float) -> None:
+        """Advance by ``dt_s`` [s]; stop the arm if the last command is too old."""
+        if now_s - self._last_command_s > self.command_timeout_s:
+            if np.any(self.velocity != 0.0):
+                self.timeouts += 1
+            self.velocity = np.zeros(self.arm.n)
+        q = self.q + self.velocity * dt_s
+        at_limit = (q < self.arm.lower_limits_rad) | (q > self.arm.upper_limits_rad)
+        self.q = np.clip(q, self.arm.lower_limits_rad, self.arm.upper_limits_rad)
+        self.velocity = np.where(at_limit, 0.0, self.velocity)

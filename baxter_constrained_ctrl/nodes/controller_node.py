@@ -1,0 +1,209 @@
+"""
+controller_node: joint states in, joint velocity commands out, at a fixed rate.
+
+``ros2 run baxter_constrained_ctrl controller_node --ros-args --params-file
+config/controller.yaml``. Topics: ``joint_state_topic`` (sensor_msgs/JointState) in;
+``command_topic`` (std_msgs/Float64MultiArray, or sensor_msgs/JointState with
+``command_type: joint_state``) out; ``~/desired_tool_position`` and ``~/tool_position``
+(geometry_msgs/PointStamped, base frame ``right_arm_mount``), ``~/metrics``
+(sensor_msgs/JointState: one named value per metric) and ``/diagnostics``. Services
+``~/start`` and ``~/stop`` (std_srvs/Trigger). The logic is `ControlLoop`'s.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from .ros_common import (declare_all, init_without_signal_handlers, now_s, print_help,
+                         stamp_ns, wants_help)
+from ..control_loop import ControlLoop, LoopOutput
+from ..errors import BaxterCtrlError
+from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
+
+NODE_NAME = 'controller_node'
+BASE_FRAME = 'right_arm_mount'
+DIAGNOSTIC_PERIOD_S = 0.1
+_LEVEL = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
+          'error': DiagnosticStatus.ERROR}
+_ERROR_FAULTS = {'stale_input', 'invalid_input'}
+
+
+class StartupError(Exception):
+    """The node's parameters are not usable: it must not run."""
+
+
+class ControllerNode(Node):
+    """Thin shell around `ControlLoop`: parameters, topics, services, timer."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        try:
+            values = declare_all(self, CONTROLLER_PARAMETERS)
+            self.loop = ControlLoop(ControllerConfig(values))
+        except (ParameterException, BaxterCtrlError) as exc:
+            raise StartupError(str(exc)) from None
+        config = self.loop.config
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        if config.command_type == 'joint_state':
+            self.command_pub = self.create_publisher(JointState, config.command_topic, 10)
+        else:
+            self.command_pub = self.create_publisher(Float64MultiArray, config.command_topic, 10)
+        self.desired_pub = self.create_publisher(PointStamped, '~/desired_tool_position', 10)
+        self.actual_pub = self.create_publisher(PointStamped, '~/tool_position', 10)
+        self.metrics_pub = self.create_publisher(JointState, '~/metrics', 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(JointState, config.joint_state_topic, self._on_joint_state,
+                                 qos_profile_sensor_data)
+        self.create_service(Trigger, '~/start', self._on_start)
+        self.create_service(Trigger, '~/stop', self._on_stop)
+        self.timer = self.create_timer(1.0 / config.rate_hz, self._on_timer)
+        self._last_diagnostic = (None, -1.0)
+        self.get_logger().info(
+            f'{config.controller} controller at {config.rate_hz:g} Hz on '
+            f'{config.joint_state_topic} -> {config.command_topic}')
+
+    # --- callbacks: message -> arrays -> one core call -> message ----------------------
+    def _on_joint_state(self, msg: JointState) -> None:
+        fault = self.loop.on_joint_state(msg.name, msg.position, stamp_ns(msg.header.stamp),
+                                         time.monotonic())
+        if fault is not None:
+            self.get_logger().warn(f'joint state refused: {fault.message}',
+                                   throttle_duration_sec=1.0)
+
+    def _on_timer(self) -> None:
+        output = self.loop.step(time.monotonic())
+        self.publish_command(output.theta_dot)
+        stamp = self.get_clock().now().to_msg()
+        if output.metrics:
+            # desired: at the control time; actual and metrics: at the joint state they
+            # were computed from, so an analysis can pair them with it exactly
+            measured = Time(nanoseconds=output.input_stamp_ns).to_msg()
+            self._publish_point(self.desired_pub, output.desired_position_m, stamp)
+            self._publish_point(self.actual_pub, output.tool_position_m, measured)
+            metrics = JointState(name=list(output.metrics),
+                                 position=[float(v) for v in output.metrics.values()])
+            metrics.header.stamp = measured
+            self.metrics_pub.publish(metrics)
+        self._publish_diagnostics(output)
+
+    def _on_start(self, request, response):
+        why = self.loop.start(time.monotonic())
+        response.success = not why
+        response.message = why or 'tracking started from the current pose'
+        return response
+
+    def _on_stop(self, request, response):
+        self.loop.stop()
+        self.publish_command(np.zeros(len(self.loop.joints)))
+        response.success = True
+        response.message = 'stopped: zero velocity, idle'
+        return response
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        changes = {}
+        for parameter in parameters:
+            spec = SPECS.get(parameter.name)
+            if spec is None:
+                continue
+            if not spec.dynamic:
+                return SetParametersResult(
+                    successful=False,
+                    reason=f'{parameter.name} is read at start-up; restart the node to change it')
+            try:
+                value = validate(parameter.name, parameter.value)
+                if parameter.name == 'controller' and value == 'sqp':
+                    raise BaxterCtrlError('controller sqp is an offline reference only')
+            except BaxterCtrlError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            changes[parameter.name] = value
+        if changes:
+            self.loop.update(**changes)
+            self.get_logger().info(f'parameters changed: {changes}')
+        return SetParametersResult(successful=True)
+
+    # --- messages ------------------------------------------------------------------------
+    def publish_command(self, theta_dot: np.ndarray) -> None:
+        """Publish joint velocities [rad/s] in the ``joints`` order."""
+        velocities = [float(v) for v in theta_dot]
+        if self.loop.config.command_type == 'joint_state':
+            msg = JointState(name=list(self.loop.joints), velocity=velocities)
+            msg.header.stamp = self.get_clock().now().to_msg()
+        else:
+            msg = Float64MultiArray(data=velocities)
+        self.command_pub.publish(msg)
+
+    def _publish_point(self, publisher, position, stamp) -> None:
+        msg = PointStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = BASE_FRAME
+        msg.point.x, msg.point.y, msg.point.z = (float(v) for v in position)
+        publisher.publish(msg)
+
+    def _publish_diagnostics(self, output: LoopOutput) -> None:
+        names = tuple(f.name for f in output.faults)
+        key = (output.mode, names)
+        now = now_s(self)
+        if key == self._last_diagnostic[0] and now - self._last_diagnostic[1] < \
+                DIAGNOSTIC_PERIOD_S:
+            return
+        self._last_diagnostic = (key, now)
+        level = 'ok'
+        if output.faults:
+            level = 'error' if set(names) & _ERROR_FAULTS else 'warn'
+        status = DiagnosticStatus(
+            level=_LEVEL[level], name=f'{self.get_name()}: constrained controller',
+            hardware_id='baxter_right_arm',
+            message=output.mode + ''.join(f'; {f.name}: {f.message}' for f in output.faults))
+        status.values = [KeyValue(key='mode', value=output.mode),
+                         KeyValue(key='controller', value=self.loop.controller_name),
+                         KeyValue(key='faults', value=','.join(names)),
+                         KeyValue(key='fallbacks', value=str(self.loop.fallbacks)),
+                         KeyValue(key='input_age_s', value=f'{output.input_age_s:.4f}')]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(msg)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the node until Ctrl-C or SIGTERM; publish zero velocities once before exiting."""
+    if wants_help(argv):
+        print_help('controller_node', __doc__.strip().split('\n\n')[0], CONTROLLER_PARAMETERS)
+        return 0
+    init_without_signal_handlers(argv)
+    try:
+        node = ControllerNode()
+    except StartupError as exc:
+        print(f'controller_node: refusing to start: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        try:
+            node.publish_command(np.zeros(len(node.loop.joints)))
+        except Exception:  # noqa: B902 - the context may already be gone
+            pass
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

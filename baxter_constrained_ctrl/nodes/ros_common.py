@@ -1,0 +1,90 @@
+"""
+Small helpers shared by the package's nodes: parameter declaration, signals, --help.
+
+Nodes are started with rclpy's own signal handling off, so that SIGINT and SIGTERM
+reach the node's ``finally`` block while the context is still valid and a last zero
+command can still be published.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from typing import Any, Iterable
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+import rclpy
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+
+from ..params import ParameterSpec
+
+
+def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """Build the ROS descriptor of a spec: its description and, where one exists, a range."""
+    text = spec.description
+    if spec.choices:
+        text += f' (one of: {", ".join(spec.choices)})'
+    if not spec.dynamic:
+        text += ' [read at start-up]'
+    d = ParameterDescriptor(description=text, read_only=False)
+    if spec.lo is not None and spec.hi is not None and not isinstance(spec.default, list):
+        if isinstance(spec.default, bool):
+            pass
+        elif isinstance(spec.default, int):
+            d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi),
+                                            step=0)]
+        elif isinstance(spec.default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
+                                                         to_value=float(spec.hi), step=0.0)]
+    return d
+
+
+def declare_all(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
+    """Declare every spec on ``node`` and return the values it starts with."""
+    values = {}
+    for spec in specs:
+        parameter = node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        value = parameter.value
+        values[spec.name] = list(value) if isinstance(value, (list, tuple)) or (
+            hasattr(value, 'tolist')) else value
+    return values
+
+
+def print_help(prog: str, summary: str, specs: Iterable[ParameterSpec]) -> None:
+    """Print what ``--help`` shows for a node: usage and every parameter with its default."""
+    print(f'usage: {prog} [--ros-args --params-file FILE -p name:=value ...]\n\n{summary}\n')
+    print('parameters:')
+    for spec in specs:
+        print(f'  {spec.name} (default {spec.default!r}): {spec.description}')
+
+
+def wants_help(argv: list[str] | None) -> bool:
+    """Return True if the non-ROS arguments ask for --help (-h)."""
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument('-h', '--help', action='store_true')
+    args, _ = parser.parse_known_args(remove_ros_args(argv if argv is not None else sys.argv)[1:])
+    return bool(args.help)
+
+
+def init_without_signal_handlers(argv: list[str] | None) -> None:
+    """Initialise rclpy and make SIGINT and SIGTERM raise KeyboardInterrupt in spin()."""
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGTERM, interrupt)
+
+
+def now_s(node: Node) -> float:
+    """Return the node clock's time [s]."""
+    return node.get_clock().now().nanoseconds * 1e-9
+
+
+def stamp_ns(stamp) -> int:
+    """Convert a builtin_interfaces/Time to integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
