@@ -68,7 +68,6 @@ setup(
     maintainer_email='baxter-constrained-ctrl@example.com',
     description='Constrained-chain trajectory tracking with manipulability for Baxter.',
     license='Apache-2.0',
-    tests_require=['pytest'],
     entry_points={
         'console_scripts': [
             'baxter_ctrl = baxter_constrained_ctrl.cli:main',

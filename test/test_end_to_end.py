@@ -1,0 +1,49 @@
+"""
+The demo as users run it: mock_baxter and controller_node as separate processes over DDS.
+
+10 s of the paper trajectory, recorded into a rosbag2 MCAP bag, then checked from the bag:
+the tracking error, the constraint velocity recomputed from the recorded joint states,
+the limits, and the last command being zero after the controller is stopped.
+"""
+
+from baxter_constrained_ctrl.bagio import read_bag
+from baxter_constrained_ctrl.demo import run_demo
+from mcap.reader import make_reader
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope='module')
+def demo_run(tmp_path_factory):
+    bag = tmp_path_factory.mktemp('e2e') / 'bag'
+    return run_demo(None, 10.0, str(bag), log=lambda *_: None), bag
+
+
+def test_tracks_the_paper_trajectory_over_dds(demo_run):
+    result, _ = demo_run
+    assert result['duration_s'] >= 9.5
+    assert result['max_abs_error_mm'] <= 5.0
+    # recomputed from the recorded joint states and velocities: the live loop commands from
+    # a state 5-10 ms old, so C moves off the plane only to second order
+    assert result['max_constraint_velocity_mm_s'] <= 0.5
+    assert result['max_constraint_velocity_fd_mm_s'] <= 0.5
+    assert result['joint_limit_violations'] == 0 and result['speed_limit_violations'] == 0
+    assert result['fallbacks'] == 0
+    assert result['command_rate_hz'] == pytest.approx(100.0, rel=0.05)
+    assert result['disagreement']['tool_position_mm'] < 1e-9
+
+
+def test_the_bag_is_readable_by_mcap_and_ends_with_a_zero_command(demo_run):
+    _, bag = demo_run
+    files = list(bag.glob('*.mcap'))
+    assert len(files) == 1
+    with open(files[0], 'rb') as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        topics = {c.topic for c in summary.channels.values()}
+        assert '/robot/joint_states' in topics and '/diagnostics' in topics
+        assert summary.statistics.message_count > 1000
+        assert {s.encoding for s in summary.schemas.values()} == {'ros2msg'}
+    commands = [m.msg for m in read_bag(bag, ['/right_arm_velocity_controller/commands'])]
+    assert np.abs(commands[len(commands) // 2].data).max() > 0
+    np.testing.assert_array_equal(commands[-1].data, 0.0)

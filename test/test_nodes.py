@@ -1,0 +1,219 @@
+"""
+controller_node and mock_baxter with real rclpy, in this process.
+
+Each test has its own rclpy context and a single-threaded executor spun in bounded
+``spin_once`` loops; a probe node plays Baxter (publishes joint states) and listens to
+the commands, diagnostics and metrics.
+"""
+
+import random
+import time
+
+from baxter_constrained_ctrl.mock_robot import BAXTER_JOINTS
+from baxter_constrained_ctrl.nodes.controller_node import ControllerNode, StartupError
+from baxter_constrained_ctrl.nodes.mock_baxter import MockBaxter
+from diagnostic_msgs.msg import DiagnosticArray
+from helpers import THETA0
+import numpy as np
+import pytest
+from rcl_interfaces.srv import SetParameters
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+ARM = ['right_s0', 'right_s1', 'right_e0', 'right_e1', 'right_w0', 'right_w1', 'right_w2']
+
+
+class Probe:
+    """A fake Baxter: publishes joint states, records what the controller sends."""
+
+    def __init__(self, context, executor):
+        self.node = rclpy.create_node('probe', context=context)
+        executor.add_node(self.node)
+        self.executor = executor
+        self.state_pub = self.node.create_publisher(JointState, '/robot/joint_states', 10)
+        self.commands, self.diagnostics, self.metrics = [], [], []
+        self.node.create_subscription(Float64MultiArray, '/right_arm_velocity_controller/'
+                                      'commands', lambda m: self.commands.append(
+                                          (time.monotonic(), np.array(m.data))), 100)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics',
+                                      lambda m: self.diagnostics.extend(m.status), 100)
+        self.node.create_subscription(JointState, '/controller_node/metrics',
+                                      lambda m: self.metrics.append(dict(
+                                          zip(m.name, m.position))), 100)
+
+    def publish(self, q=THETA0, names=None, positions=None, shuffle=True):
+        names = list(BAXTER_JOINTS) if names is None else names
+        if positions is None:
+            full = dict.fromkeys(BAXTER_JOINTS, 0.3)
+            full.update(zip(ARM, q))
+            if shuffle:
+                names = random.sample(names, len(names))
+            positions = [full[n] for n in names]
+        msg = JointState(name=names, position=[float(p) for p in positions])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self.state_pub.publish(msg)
+
+    def spin(self, seconds, publish=None, rate_hz=100.0):
+        """Spin for ``seconds``, calling ``publish()`` at ``rate_hz`` if given."""
+        end = time.monotonic() + seconds
+        next_pub = time.monotonic()
+        while time.monotonic() < end:
+            if publish is not None and time.monotonic() >= next_pub:
+                publish()
+                next_pub += 1.0 / rate_hz
+            self.executor.spin_once(timeout_sec=0.002)
+
+    def faults(self, since=0):
+        return {v.value for s in self.diagnostics[since:] for v in s.values
+                if v.key == 'faults'} - {''}
+
+    def modes(self, since=0):
+        return [v.value for s in self.diagnostics[since:] for v in s.values if v.key == 'mode']
+
+
+@pytest.fixture
+def ros():
+    context = Context()
+    rclpy.init(context=context, args=[])
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def make_controller(**overrides):
+        params = [Parameter(k, value=v) for k, v in overrides.items()]
+        node = ControllerNode(context=context, parameter_overrides=params)
+        executor.add_node(node)
+        nodes.append(node)
+        return node
+    probe = Probe(context, executor)
+    yield make_controller, probe, context, executor
+    for node in nodes:
+        node.destroy_node()
+    probe.node.destroy_node()
+    executor.shutdown()
+    rclpy.shutdown(context=context)
+
+
+def test_shuffled_full_baxter_joint_state_is_matched_by_name(ros):
+    make, probe, *_ = ros
+    node = make(controller='closed_form')
+    probe.spin(1.0, probe.publish)
+    assert node.loop.mode == 'tracking'
+    np.testing.assert_allclose(node.loop._input.q, THETA0)
+    moving = [c for _, c in probe.commands if np.abs(c).max() > 0]
+    assert moving, 'the controller never commanded a motion'
+    assert all(c.size == 7 and np.all(np.isfinite(c)) for _, c in probe.commands)
+    assert probe.metrics and probe.metrics[-1]['constraint_velocity_mm_s'] < 1e-9
+
+
+def test_bad_parameter_at_run_time_is_refused_and_the_old_value_kept(ros):
+    make, probe, *_ = ros
+    node = make()
+    for name, value in (('alpha', 1.5), ('kp', -2.0), ('controller', 'pid'),
+                        ('controller', 'sqp'), ('rate_hz', 50.0), ('delta', 0.0)):
+        result = node.set_parameters([Parameter(name, value=value)])[0]
+        assert not result.successful, (name, value)
+        assert result.reason
+    assert node.get_parameter('alpha').value == 0.5
+    assert node.loop.config.alpha == 0.5
+    assert node.set_parameters([Parameter('alpha', value=0.9)])[0].successful
+    assert node.loop.config.alpha == 0.9 and node.loop._controller.gains.alpha == 0.9
+    assert node.set_parameters([Parameter('controller', value='closed_form')])[0].successful
+    assert node.loop.controller_name == 'closed_form'
+
+
+def test_parameter_change_over_the_ros_service(ros):
+    make, probe, context, executor = ros
+    make()
+    client = probe.node.create_client(SetParameters, '/controller_node/set_parameters')
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(SetParameters.Request(
+        parameters=[Parameter('alpha', value=2.0).to_parameter_msg()]))
+    executor.spin_until_future_complete(future, timeout_sec=5.0)
+    assert not future.result().results[0].successful
+    assert 'alpha' in future.result().results[0].reason
+
+
+@pytest.mark.parametrize('overrides, message', [
+    ({'alpha': 1.5}, 'alpha'),
+    ({'controller': 'pid'}, 'controller must be one of'),
+    ({'constraint_normals': [0.0, 0.0, 0.0]}, 'zero length'),
+    ({'kp': 0.0}, 'kp must be > 0'),
+])
+def test_bad_parameter_at_start_up_refuses_to_start(ros, overrides, message):
+    make, *_ = ros
+    with pytest.raises(StartupError, match=message):
+        make(**overrides)
+
+
+def test_start_and_stop_services(ros):
+    make, probe, context, executor = ros
+    node = make(autostart=False)
+    probe.spin(0.3, probe.publish)
+    assert node.loop.mode == 'idle'
+    assert all(np.all(c == 0) for _, c in probe.commands)
+    start = probe.node.create_client(Trigger, '/controller_node/start')
+    stop = probe.node.create_client(Trigger, '/controller_node/stop')
+    assert start.wait_for_service(timeout_sec=5.0) and stop.wait_for_service(timeout_sec=5.0)
+    future = start.call_async(Trigger.Request())
+    probe.spin(0.5, probe.publish)
+    assert future.result().success and node.loop.mode == 'tracking'
+    assert any(np.abs(c).max() > 0 for _, c in probe.commands)
+    future = stop.call_async(Trigger.Request())
+    probe.spin(0.2, probe.publish)
+    assert future.result().success and node.loop.mode == 'idle'
+    count = len(probe.commands)
+    probe.spin(0.3, probe.publish)
+    assert all(np.all(c == 0) for _, c in probe.commands[count:])
+
+
+def test_watchdog_zeroes_the_command_on_stale_input_and_resumes(ros):
+    make, probe, *_ = ros
+    node = make(controller='closed_form', joint_state_timeout=0.1)
+    probe.spin(0.6, probe.publish)
+    assert node.loop.mode == 'tracking'
+    silence = time.monotonic()
+    probe.spin(0.4)                                   # the publisher stops
+    late = [c for t, c in probe.commands if t > silence + 0.1 + 0.02]
+    assert late and all(np.all(c == 0) for c in late)
+    assert 'stale_input' in probe.faults()
+    probe.spin(0.5, probe.publish)                    # fresh states return
+    assert node.loop.mode == 'tracking'
+    assert any(np.abs(c).max() > 0 for t, c in probe.commands if t > silence + 0.45)
+
+
+def test_zero_command_on_shutdown(ros):
+    make, probe, *_ = ros
+    node = make(controller='closed_form')
+    probe.spin(0.5, probe.publish)
+    assert np.abs(probe.commands[-1][1]).max() > 0
+    node.publish_command(np.zeros(7))                 # what main() does in its finally
+    probe.spin(0.1)
+    np.testing.assert_array_equal(probe.commands[-1][1], 0.0)
+
+
+def test_mock_integrates_commands_and_stops_after_the_timeout(ros):
+    _, probe, context, executor = ros
+    mock = MockBaxter(context=context)
+    executor.add_node(mock)
+    states = []
+    probe.node.create_subscription(JointState, '/robot/joint_states',
+                                   lambda m: states.append(m), 100)
+    pub = probe.node.create_publisher(Float64MultiArray,
+                                      '/right_arm_velocity_controller/commands', 10)
+    command = [0.1, 0, 0, 0, 0, 0, 5.0]               # w2 over its 4 rad/s limit
+    probe.spin(0.5, lambda: pub.publish(Float64MultiArray(data=command)))
+    sent_until = time.monotonic()
+    probe.spin(0.5)                                   # no more commands
+    mock.destroy_node()
+    assert set(states[-1].name) == set(BAXTER_JOINTS)
+    q = dict(zip(states[-1].name, states[-1].position))
+    assert 0.02 < q['right_s0'] < 0.08                # ~0.5 s at 0.1 rad/s
+    assert q['right_w2'] <= 4.0 * 0.7                 # clamped to 4 rad/s
+    v = dict(zip(states[-1].name, states[-1].velocity))
+    assert v['right_s0'] == 0.0                       # stopped after 0.2 s without command
+    assert time.monotonic() - sent_until > 0.2
