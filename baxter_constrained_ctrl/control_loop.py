@@ -9,7 +9,7 @@ the metrics. The ROS node only converts messages to these calls and back.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 import time
 from typing import NamedTuple, Sequence
@@ -75,7 +75,7 @@ class ControlLoop:
     _trajectory: Trajectory | None = None
     _controller: Controller | None = None
     _stale: bool = False
-    _index: dict[str, int] = field(default_factory=dict)
+    _last_theta_dot: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.system = build_constrained_arm(self.config)
@@ -170,7 +170,6 @@ class ControlLoop:
     def step(self, now_s: float) -> LoopOutput:
         """Compute this period's command (zeros unless tracking on fresh, valid input)."""
         started = time.perf_counter()
-        zeros = np.zeros(len(self.joints))
         faults: list[Fault] = []
         age = math.inf if self._input is None else now_s - self._input.received_s
         stamp = -1 if self._input is None else self._input.stamp_ns
@@ -191,22 +190,23 @@ class ControlLoop:
                 self._trajectory is None:
             self.start(now_s)
         if self.mode != TRACKING or faults:
-            return LoopOutput(zeros, self.mode, tuple(faults), {}, None, None, age, stamp)
+            return self._halt(faults, age, stamp)
         t = now_s - self._start_s
         if t > self._trajectory.duration_s:
             self.mode = DONE
-            return LoopOutput(zeros, self.mode, tuple(faults), {}, None, None, age, stamp)
+            return self._halt(faults, age, stamp)
         try:
             evaluation = self.system.evaluate(self._input.q, self._controller.needs_gradients)
         except SingularConfiguration as exc:
             faults.append(Fault('near_singularity', str(exc)))
-            return LoopOutput(zeros, self.mode, tuple(faults), {}, None, None, age, stamp)
-        command = self._controller.compute(evaluation, t)
+            return self._halt(faults, age, stamp)
+        command = self._controller.compute(self._compensated(evaluation, age), t)
         faults.extend(self._command_faults(command, evaluation))
         theta_dot = command.theta_dot
         if not np.all(np.isfinite(theta_dot)):        # never publish a NaN
             faults.append(Fault('invalid_input', 'controller produced a non-finite command'))
-            theta_dot = zeros
+            return self._halt(faults, age, stamp)
+        self._last_theta_dot = theta_dot
         p_d = self._trajectory.sample(t).position_m
         error = p_d - evaluation.tool_position_m
         metrics = {
@@ -221,6 +221,29 @@ class ControlLoop:
         }
         return LoopOutput(theta_dot, self.mode, tuple(faults), metrics, p_d,
                           evaluation.tool_position_m, age, stamp)
+
+    def _halt(self, faults: list[Fault], age: float, stamp: int) -> LoopOutput:
+        """Return a zero command (the robot stops: nothing to extrapolate next period)."""
+        self._last_theta_dot = None
+        return LoopOutput(np.zeros(len(self.joints)), self.mode, tuple(faults), {}, None, None,
+                          age, stamp)
+
+    def _compensated(self, evaluation: Evaluation, age_s: float) -> Evaluation:
+        r"""
+        Move the measured tool position on by the last command over the input's age.
+
+        .. math:: p(t) \approx p(\theta_m) + J_p \dot\theta_{last} (t - t_m)
+
+        The live loop computes from a joint state some milliseconds old while the robot
+        keeps executing the last command; the QP's one-period prediction (17) would
+        otherwise correct that lag in one step and ring. Jacobians stay those of the
+        measurement (first order).
+        """
+        if not self.config.delay_compensation or self._last_theta_dot is None:
+            return evaluation
+        lag_s = min(age_s, self.config.joint_state_timeout)
+        moved = evaluation.J_p @ self._last_theta_dot * lag_s
+        return evaluation._replace(tool_position_m=evaluation.tool_position_m + moved)
 
     def _command_faults(self, command, evaluation: Evaluation) -> list[Fault]:
         faults = []

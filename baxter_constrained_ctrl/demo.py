@@ -16,6 +16,7 @@ from pathlib import Path
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 import yaml
@@ -25,13 +26,15 @@ from .params import load_config, NODE_NAME, read_node_parameters
 from .resources import config_path
 
 STARTUP_TIMEOUT_S = 30.0
+DRAIN_S = 0.5
+POLL_S = 0.05
 
 
 def _parameter_file(config_file: Path, duration_s: float | None, directory: Path) -> Path:
     """Write the parameter file both nodes get: ``config_file`` with the demo's overrides."""
     document = yaml.safe_load(config_file.read_text()) or {}
     controller = dict(read_node_parameters(config_file, NODE_NAME))
-    controller['autostart'] = True
+    controller['autostart'] = False       # started once the recorder hears everything
     if duration_s is not None:
         controller['duration'] = float(duration_s)
     document[NODE_NAME] = {'ros__parameters': controller}
@@ -47,6 +50,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env = dict(os.environ)
     import rclpy
+    from rclpy.executors import SingleThreadedExecutor
     from .analysis import analyze_bag
     from .bagio import BagWriter
     from .nodes.recorder import BagRecorder
@@ -60,6 +64,10 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
         (bag_path / 'parameters.yaml').write_text(params.read_text())
         rclpy.init(args=[])
         recorder = BagRecorder(writer)
+        executor = SingleThreadedExecutor()
+        executor.add_node(recorder)
+        spinner = threading.Thread(target=executor.spin, daemon=True)
+        spinner.start()                    # the recorder keeps up on its own thread
         children: list[subprocess.Popen] = []
         try:
             for module in ('mock_baxter', 'controller_node'):
@@ -68,10 +76,13 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
                      '--ros-args', '--params-file', str(params)], env=env))
             log(f'demo: mock_baxter and controller_node started (pids '
                 f'{", ".join(str(c.pid) for c in children)}); recording to {bag_path}')
-            _spin_until_done(recorder, children, duration, log)
+            _wait_until_done(recorder, children, duration, log)
         finally:
             for child in reversed(children):
                 _stop(child)
+            time.sleep(DRAIN_S)             # the controller's last zero command, in the bag
+            executor.shutdown()
+            spinner.join(timeout=5.0)
             recorder.destroy_node()
             rclpy.try_shutdown()
             writer.close()
@@ -81,22 +92,35 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     return result
 
 
-def _spin_until_done(recorder, children, duration_s: float, log) -> None:
-    import rclpy
+def _wait_until_done(recorder, children, duration_s: float, log) -> None:
+    """Start tracking once the recorder receives both nodes' topics; return when done."""
+    from std_srvs.srv import Trigger
     started = time.monotonic()
     deadline = started + duration_s + STARTUP_TIMEOUT_S
     last_report = started
+    start_client = recorder.create_client(Trigger, '/controller_node/start')
+    start_future = None
+    started_tracking = False
     while time.monotonic() < deadline:
-        rclpy.spin_once(recorder, timeout_sec=0.05)
+        time.sleep(POLL_S)
         for child in children:
             if child.poll() is not None:
                 raise BaxterCtrlError(f'a node exited early with status {child.returncode}')
-        commands = recorder.writer.count
+        if start_future is None and recorder.hears_everything() and \
+                start_client.service_is_ready():
+            start_future = start_client.call_async(Trigger.Request())
+        if not started_tracking and start_future is not None and start_future.done():
+            response = start_future.result()
+            if not response.success:
+                raise BaxterCtrlError(f'the controller refused to start: {response.message}')
+            log(f'demo: {response.message}')
+            started_tracking = True
         if recorder.finished:
             return
         if time.monotonic() - last_report > 5.0:
             last_report = time.monotonic()
-            log(f'demo: {last_report - started:5.1f} s, {commands} messages recorded')
+            log(f'demo: {last_report - started:5.1f} s, {recorder.writer.count} messages '
+                'recorded')
     raise BaxterCtrlError(f'the run did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s')
 
 

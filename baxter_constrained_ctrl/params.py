@@ -108,6 +108,8 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('joint_state_timeout', 0.1, 'joint states older than this are stale: zero command [s]',
        lo=0.0, hi=10.0, positive=True),
     _S('autostart', True, 'start tracking as soon as the first valid joint state arrives'),
+    _S('delay_compensation', True, 'extrapolate the measured tool position by the last '
+       'command over the age of the joint state (live loop only)'),
 )
 SPECS: dict[str, ParameterSpec] = {spec.name: spec for spec in CONTROLLER_PARAMETERS}
 

@@ -36,6 +36,7 @@ controller_node:
     command_type: float64_array     # float64_array | joint_state
     joint_state_timeout: 0.1
     autostart: true
+    delay_compensation: true
 
 mock_baxter:
   ros__parameters:

@@ -29,6 +29,7 @@ class BagRecorder(Node):
         super().__init__('baxter_ctrl_recorder', **kwargs)
         self.writer = writer
         self.finished = False             # the controller reported mode 'done'
+        self.heard: set[str] = set()
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
         for topic, type_name in TOPICS.items():
             self.create_subscription(_TYPES[type_name], topic, self._make_callback(topic),
@@ -39,7 +40,13 @@ class BagRecorder(Node):
             if any(v.key == 'mode' and v.value == 'done' for v in status.values):
                 self.finished = True
 
+    def hears_everything(self) -> bool:
+        """Return True once joint states, commands and diagnostics have all arrived."""
+        return {'/robot/joint_states', '/right_arm_velocity_controller/commands',
+                '/diagnostics'} <= self.heard
+
     def _make_callback(self, topic: str):
         def record(data: bytes) -> None:
             self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+            self.heard.add(topic)
         return record
