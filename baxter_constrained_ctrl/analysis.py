@@ -11,6 +11,7 @@ compares its recomputation with what the node published and reports the disagree
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
 
@@ -40,30 +41,50 @@ def _stats_ms(values_ms) -> dict:
             'max': float(values.max())}
 
 
-def analyze_messages(messages: Iterable, config: ControllerConfig) -> dict:
-    """Analyse ``(topic, msg, t_ns)`` records of one run with ``config``'s model."""
-    system = build_constrained_arm(config)
-    arm = system.arm
-    joints = list(config.joints)
-    states: dict[int, tuple] = {}          # header stamp [ns] -> (q, joint velocities)
-    desired, actual, metrics, commands = [], [], [], []
+@dataclass
+class RunData:
+    """The topics of one run, by what they mean (stamps and times in ns)."""
+
+    states: dict[int, tuple]            # joint-state stamp -> (q, joint velocities or None)
+    desired: list[tuple[int, np.ndarray]]
+    actual: list[tuple[int, np.ndarray]]   # stamped with the joint state they come from
+    metrics: list[tuple[int, dict]]
+    commands: list[tuple[int, np.ndarray]]  # receive time
+
+
+def collect(messages: Iterable, joints: list[str]) -> RunData:
+    """Sort ``(topic, msg, t_ns)`` records into a `RunData`."""
+    data = RunData({}, [], [], [], [])
     for topic, msg, t_ns in messages:
         if topic == JOINT_STATES:
             names = list(msg.name)
             if all(j in names for j in joints) and len(msg.position) == len(names):
                 index = [names.index(j) for j in joints]
                 velocity = np.asarray(msg.velocity, float)
-                states[_stamp_ns(msg)] = (np.asarray(msg.position, float)[index],
-                                          velocity[index] if velocity.size == len(names)
-                                          else None)
-        elif topic == DESIRED:
-            desired.append((_stamp_ns(msg), np.array([msg.point.x, msg.point.y, msg.point.z])))
-        elif topic == ACTUAL:
-            actual.append((_stamp_ns(msg), np.array([msg.point.x, msg.point.y, msg.point.z])))
+                data.states[_stamp_ns(msg)] = (np.asarray(msg.position, float)[index],
+                                               velocity[index] if velocity.size == len(names)
+                                               else None)
+        elif topic in (DESIRED, ACTUAL):
+            point = (_stamp_ns(msg), np.array([msg.point.x, msg.point.y, msg.point.z]))
+            (data.desired if topic == DESIRED else data.actual).append(point)
         elif topic == METRICS:
-            metrics.append((_stamp_ns(msg), dict(zip(msg.name, msg.position))))
+            data.metrics.append((_stamp_ns(msg), dict(zip(msg.name, msg.position))))
         elif topic == COMMANDS:
-            commands.append((t_ns, np.asarray(msg.data, float)))
+            data.commands.append((t_ns, np.asarray(msg.data, float)))
+    return data
+
+
+def analyze_messages(messages: Iterable, config: ControllerConfig) -> dict:
+    """Analyse ``(topic, msg, t_ns)`` records of one run with ``config``'s model."""
+    return analyze_run(collect(messages, list(config.joints)), config)[0]
+
+
+def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
+    """Return the analysis of a run and its time series (for the plots)."""
+    system = build_constrained_arm(config)
+    arm = system.arm
+    states, desired, actual = data.states, data.desired, data.actual
+    metrics, commands = data.metrics, data.commands
     if not states:
         raise BagError('no joint states of the arm were recorded')
     if not actual or not desired:
@@ -78,7 +99,9 @@ def analyze_messages(messages: Iterable, config: ControllerConfig) -> dict:
             evaluations[stamp] = system.evaluate(states[stamp][0], gradients=False)
         except SingularConfiguration:
             evaluations[stamp] = None
-    dt = np.diff(times, append=times[-1])
+    # rectangle rule, one sample per period as in simulate: the last sample gets the
+    # period before it
+    dt = np.diff(times, append=2 * times[-1] - times[-2]) if times.size > 1 else np.zeros(1)
     W_M = float(sum(evaluations[s].w_M * d for s, d in zip(stamps, dt) if evaluations[s]))
     W_C = float(sum(evaluations[s].w_C * d for s, d in zip(stamps, dt) if evaluations[s]))
 
@@ -94,12 +117,13 @@ def analyze_messages(messages: Iterable, config: ControllerConfig) -> dict:
 
     # tracking error: each period's desired position against the tool recomputed from
     # the joint state the node used (the stamp of its published tool position)
-    errors, disagreement_mm = [], 0.0
+    errors, error_times, disagreement_mm = [], [], 0.0
     for (_, p_d), (stamp, p_published) in zip(desired, actual):
         ev = evaluations.get(stamp)
         if ev is None:
             continue
         errors.append(p_d - ev.tool_position_m)
+        error_times.append((stamp - origin) * 1e-9)
         disagreement_mm = max(disagreement_mm,
                               float(np.abs(p_published - ev.tool_position_m).max()) * 1e3)
     errors = np.array(errors) * 1e3
@@ -108,7 +132,21 @@ def analyze_messages(messages: Iterable, config: ControllerConfig) -> dict:
     periods_ms = np.diff(command_times) * 1e3
     speeds = np.array([np.abs(c) for _, c in commands if c.size == arm.n])
     qs = np.array([states[s][0] for s in stamps])
-    return {
+    series = {
+        'times_s': times, 'origin_ns': origin,
+        'w_M': [evaluations[s].w_M if evaluations[s] else np.nan for s in stamps],
+        'w_C': [evaluations[s].w_C if evaluations[s] else np.nan for s in stamps],
+        'constraint_velocity_mm_s': [
+            float(evaluations[s].constraint_velocity(states[s][1])[0]) * 1e3
+            if evaluations[s] is not None and states[s][1] is not None else np.nan
+            for s in stamps],
+        'error_times_s': np.array(error_times),
+        'errors_mm': errors,
+        'desired_m': np.array([p for _, p in desired]),
+        'actual_m': np.array([evaluations[s].tool_position_m for s in stamps
+                              if evaluations[s] is not None]),
+    }
+    summary = {
         'samples': len(stamps), 'duration_s': float(times[-1] - times[0]),
         'W_M': W_M, 'W_C': W_C,
         'max_abs_error_mm': float(np.abs(errors).max()) if errors.size else None,
@@ -129,6 +167,7 @@ def analyze_messages(messages: Iterable, config: ControllerConfig) -> dict:
         'disagreement': {'tool_position_mm': disagreement_mm,
                          **_index_disagreement(metrics, evaluations)},
     }
+    return summary, series
 
 
 def _index_disagreement(metrics, evaluations) -> dict:

@@ -60,7 +60,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     progress = _progress_bar('simulate') if sys.stderr.isatty() else None
     report = simulate(config, keep_records=bool(args.bag), progress=progress)
     if args.bag:
-        from .bagio import write_simulation_bag
+        from .recording import write_simulation_bag
         write_simulation_bag(args.bag, config, report)
     summary = report.summary()
     if args.json:
@@ -85,7 +85,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    """Time the evaluation and each controller's step in one process."""
+    """Time the evaluation and each controller's step in one process (or the live node)."""
+    if args.node:
+        from .bench_node import bench_node, format_node_bench
+        result = bench_node(args.config, args.rate, args.duration)
+        print(format_node_bench(result))
+        if args.json:
+            _write_json(result, args.json)
+        return 0
     from .bench import bench_controllers, bench_evaluation, format_bench
     from .factory import build_constrained_arm
     config = _config(args)
@@ -118,6 +125,20 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if args.json:
         _write_json(result, args.json)
     print(_analysis_summary(result))
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Recompute a recording's commands offline and compare them with the recorded ones."""
+    from .replay import replay_bag
+    result = replay_bag(args.bag, args.config, parse_overrides(args.set))
+    if args.json:
+        _write_json(result, args.json)
+    print(f"replayed {result['periods']} periods with {result['controller']} "
+          f"(alpha {result['alpha']:g}): max |difference| "
+          f"{result['max_abs_difference_rad_s']:.3e} rad/s, rms "
+          f"{result['rms_difference_rad_s']:.3e} rad/s (largest recorded command "
+          f"{result['max_abs_recorded_rad_s']:.3f} rad/s)")
     return 0
 
 
@@ -212,6 +233,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser('bench', help='time evaluation and controller steps')
     p.add_argument('--json', metavar='FILE')
+    p.add_argument('--node', action='store_true', help='time the live controller_node (QP) '
+                   'against mock_baxter in another process instead')
+    p.add_argument('--rate', type=float, default=500.0, help='--node: control rate [Hz]')
+    p.add_argument('--duration', type=float, default=20.0, help='--node: measured time [s]')
     _add_config_options(p)
     p.set_defaults(handler=cmd_bench)
 
@@ -229,6 +254,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--json', metavar='FILE')
     p.add_argument('--plots', metavar='DIR', help='write the paper-style figures as PNG')
     p.set_defaults(handler=cmd_analyze)
+
+    p = sub.add_parser('replay', help="a recording's joint states through a controller")
+    p.add_argument('bag', metavar='BAG', help='rosbag2 directory')
+    p.add_argument('--json', metavar='FILE')
+    _add_config_options(p)
+    p.set_defaults(handler=cmd_replay)
     return parser
 
 

@@ -20,6 +20,7 @@ from .constrained import Evaluation
 from .controllers.base import Controller, Status
 from .errors import BaxterCtrlError, SingularConfiguration
 from .factory import build_constrained_arm, build_controller, build_trajectory, gains_of
+from .metrics import period_metrics
 from .params import ControllerConfig
 from .trajectory import Trajectory
 
@@ -209,16 +210,11 @@ class ControlLoop:
         self._last_theta_dot = theta_dot
         p_d = self._trajectory.sample(t).position_m
         error = p_d - evaluation.tool_position_m
-        metrics = {
-            'w_M': evaluation.w_M, 'w_C': evaluation.w_C,
-            'constraint_velocity_mm_s':
-                float(np.abs(evaluation.constraint_velocity(theta_dot)).max()) * 1e3,
-            'error_x_mm': error[0] * 1e3, 'error_y_mm': error[1] * 1e3,
-            'error_z_mm': error[2] * 1e3, 'error_norm_mm': float(np.linalg.norm(error)) * 1e3,
-            'step_time_ms': (time.perf_counter() - started) * 1e3,
-            'input_age_ms': age * 1e3, 't_s': t, 'alpha': self.config.alpha,
-            'fallbacks': float(self.fallbacks),
-        }
+        metrics = period_metrics(
+            evaluation.w_M, evaluation.w_C,
+            float(np.abs(evaluation.constraint_velocity(theta_dot)).max()), error,
+            time.perf_counter() - started, age, t, self.config.alpha, self.fallbacks,
+            self.joints, theta_dot)
         return LoopOutput(theta_dot, self.mode, tuple(faults), metrics, p_d,
                           evaluation.tool_position_m, age, stamp)
 
@@ -229,21 +225,10 @@ class ControlLoop:
                           age, stamp)
 
     def _compensated(self, evaluation: Evaluation, age_s: float) -> Evaluation:
-        r"""
-        Move the measured tool position on by the last command over the input's age.
-
-        .. math:: p(t) \approx p(\theta_m) + J_p \dot\theta_{last} (t - t_m)
-
-        The live loop computes from a joint state some milliseconds old while the robot
-        keeps executing the last command; the QP's one-period prediction (17) would
-        otherwise correct that lag in one step and ring. Jacobians stay those of the
-        measurement (first order).
-        """
-        if not self.config.delay_compensation or self._last_theta_dot is None:
+        if not self.config.delay_compensation:
             return evaluation
-        lag_s = min(age_s, self.config.joint_state_timeout)
-        moved = evaluation.J_p @ self._last_theta_dot * lag_s
-        return evaluation._replace(tool_position_m=evaluation.tool_position_m + moved)
+        return compensate(evaluation, self._last_theta_dot,
+                          min(age_s, self.config.joint_state_timeout))
 
     def _command_faults(self, command, evaluation: Evaluation) -> list[Fault]:
         faults = []
@@ -263,3 +248,20 @@ class ControlLoop:
             faults.append(Fault('near_joint_limit', f'within {NEAR_LIMIT_RAD} rad of a limit: '
                                 f'{which}'))
         return faults
+
+
+def compensate(evaluation: Evaluation, last_theta_dot: np.ndarray | None,
+               lag_s: float) -> Evaluation:
+    r"""
+    Move the measured tool position on by the last command over the input's age.
+
+    .. math:: p(t) \approx p(\theta_m) + J_p \dot\theta_{last} (t - t_m)
+
+    The live loop computes from a joint state some milliseconds old while the robot keeps
+    executing the last command; the QP's one-period prediction (17) would otherwise correct
+    that lag in one step and ring. Jacobians stay those of the measurement (first order).
+    """
+    if last_theta_dot is None or lag_s <= 0.0:
+        return evaluation
+    moved = evaluation.J_p @ last_theta_dot * lag_s
+    return evaluation._replace(tool_position_m=evaluation.tool_position_m + moved)

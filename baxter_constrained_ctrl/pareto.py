@@ -77,9 +77,15 @@ def plot_front(result: dict, path: str | Path) -> None:
                label=f'dominated ({len(dom)})')
     ax.plot([p['W_M'] for p in front], [p['W_C'] for p in front], 'o-', color='tab:red',
             label=f'non-dominated ({len(front)})')
-    for p in front[::max(1, len(front) // 12)]:
-        ax.annotate(f"α={p['alpha']:g}", (p['W_M'], p['W_C']), textcoords='offset points',
-                    xytext=(4, 4), fontsize=7)
+    # label the front where labels do not pile up: at least 6 % of the axes apart
+    span = np.ptp([[p['W_M'], p['W_C']] for p in points], axis=0) + 1e-12
+    last = None
+    for p in front:
+        here = np.array([p['W_M'], p['W_C']]) / span
+        if last is None or np.linalg.norm(here - last) > 0.06 or p is front[-1]:
+            ax.annotate(f"α={p['alpha']:g}", (p['W_M'], p['W_C']),
+                        textcoords='offset points', xytext=(4, 4), fontsize=7)
+            last = here
     cf = result['closed_form']
     ax.scatter([cf['W_M']], [cf['W_C']], marker='*', s=160, color='tab:blue',
                label='closed-form scheme')

@@ -12,6 +12,7 @@ config/controller.yaml``. Topics: ``joint_state_topic`` (sensor_msgs/JointState)
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -71,7 +72,11 @@ class ControllerNode(Node):
                                  qos_profile_sensor_data)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/stop', self._on_stop)
-        self.timer = self.create_timer(1.0 / config.rate_hz, self._on_timer)
+        self._period_s = 1.0 / config.rate_hz
+        self._timer_origin = time.monotonic()
+        self._periods = 0
+        self.skipped_periods = 0           # periods the timer never fired for
+        self.timer = self.create_timer(self._period_s, self._on_timer)
         self._last_diagnostic = (None, -1.0)
         self.get_logger().info(
             f'{config.controller} controller at {config.rate_hz:g} Hz on '
@@ -86,10 +91,22 @@ class ControllerNode(Node):
                                    throttle_duration_sec=1.0)
 
     def _on_timer(self) -> None:
-        output = self.loop.step(time.monotonic())
+        called = time.monotonic()
+        # rclpy timers fire on multiples of the period from their start: the period this
+        # call belongs to started at `scheduled`; a late start shows as the difference
+        periods = max(math.floor((called - self._timer_origin) / self._period_s),
+                      self._periods + 1)
+        self.skipped_periods += max(periods - self._periods - 1, 0)
+        self._periods = periods
+        scheduled = self._timer_origin + periods * self._period_s
+        output = self.loop.step(called)
         self.publish_command(output.theta_dot)
+        published = time.monotonic()
         stamp = self.get_clock().now().to_msg()
         if output.metrics:
+            output.metrics['period_lateness_ms'] = (called - scheduled) * 1e3
+            output.metrics['publish_latency_ms'] = (published - scheduled) * 1e3
+            output.metrics['skipped_periods'] = float(self.skipped_periods)
             # desired: at the control time; actual and metrics: at the joint state they
             # were computed from, so an analysis can pair them with it exactly
             measured = Time(nanoseconds=output.input_stamp_ns).to_msg()

@@ -1,0 +1,23 @@
+"""The per-period metrics, one named value each, as the node publishes them on ``~/metrics``."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+
+def period_metrics(w_M: float, w_C: float, constraint_velocity_m_s: float, error_m: np.ndarray,
+                   step_time_s: float, input_age_s: float, t_s: float, alpha: float,
+                   fallbacks: int, joints: Sequence[str], theta_dot: np.ndarray) -> dict:
+    """Return the metrics of one period (names carry their units)."""
+    return {
+        'w_M': float(w_M), 'w_C': float(w_C),
+        'constraint_velocity_mm_s': float(constraint_velocity_m_s) * 1e3,
+        'error_x_mm': float(error_m[0]) * 1e3, 'error_y_mm': float(error_m[1]) * 1e3,
+        'error_z_mm': float(error_m[2]) * 1e3,
+        'error_norm_mm': float(np.linalg.norm(error_m)) * 1e3,
+        'step_time_ms': step_time_s * 1e3, 'input_age_ms': input_age_s * 1e3, 't_s': t_s,
+        'alpha': float(alpha), 'fallbacks': float(fallbacks),
+        **{f'theta_dot_{j}': float(v) for j, v in zip(joints, theta_dot)},
+    }
