@@ -14,6 +14,9 @@ from pathlib import Path
 from typing import Iterator, NamedTuple
 
 import numpy as np
+
+from mcap.records import Channel, Message as McapMessage, Schema
+from mcap.stream_reader import StreamReader
 from rosbags.interfaces import (
     Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime)
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
@@ -97,26 +100,70 @@ class BagMessage(NamedTuple):
 
 
 def read_bag(path: str | Path, topics: list[str] | None = None) -> Iterator[BagMessage]:
-    """Yield the messages of a rosbag2 directory in time order; `BagError` if unreadable."""
+    """
+    Yield the messages of a rosbag2 directory in time order; `BagError` if unreadable.
+
+    A bag whose recording was cut off (no MCAP summary, or no metadata.yaml) is read
+    record by record up to where it ends, then `BagError` says where it stopped.
+    """
     path = Path(path)
+    if not path.is_dir():
+        raise BagError(f'{path} is not a directory (a rosbag2 bag is one)')
     if not (path / 'metadata.yaml').is_file():
-        raise BagError(f'{path} is not a rosbag2 directory (no metadata.yaml)')
+        yield from _read_mcap_stream(path, topics, 'no metadata.yaml')
+        return
     try:
         with Reader(path) as reader:
             connections = [c for c in reader.connections
                            if topics is None or c.topic in topics]
-            for connection, timestamp, raw in reader.messages(connections=connections):
-                try:
-                    msg = TYPESTORE.deserialize_cdr(raw, connection.msgtype)
-                except Exception as exc:  # noqa: B902 - any decoding failure is a bad bag
-                    raise BagError(f'{path}: cannot decode a {connection.msgtype} message on '
-                                   f'{connection.topic}: {exc}') from None
-                yield BagMessage(connection.topic, msg, timestamp)
+            messages = reader.messages(connections=connections)
+            for connection, timestamp, raw in messages:
+                yield BagMessage(connection.topic, _decode(path, raw, connection.msgtype,
+                                                           connection.topic), timestamp)
     except ReaderError as exc:
-        raise BagError(f'{path}: unreadable bag: {exc}') from None
-    except (OSError, ValueError, KeyError, EOFError) as exc:
+        yield from _read_mcap_stream(path, topics, str(exc))
+    except BagError:
+        raise
+    except Exception as exc:  # noqa: B902 - whatever a damaged file makes the reader raise
         raise BagError(f'{path}: truncated or corrupt bag ({type(exc).__name__}: {exc})') \
             from None
+
+
+def _decode(path: Path, raw: bytes, msgtype: str, topic: str):
+    try:
+        return TYPESTORE.deserialize_cdr(raw, msgtype)
+    except Exception as exc:  # noqa: B902 - any decoding failure is a bad bag
+        raise BagError(f'{path}: cannot decode a {msgtype} message on {topic}: {exc}') \
+            from None
+
+
+def _read_mcap_stream(path: Path, topics: list[str] | None, why: str) -> Iterator[BagMessage]:
+    """Read MCAP records in file order until the data ends; then raise `BagError`."""
+    files = sorted(path.glob('*.mcap'))
+    if not files:
+        raise BagError(f'{path}: unreadable bag ({why}) and no .mcap file in it')
+    schemas, channels, count = {}, {}, 0
+    for file in files:
+        try:
+            with open(file, 'rb') as stream:
+                for record in StreamReader(stream, skip_magic=False).records:
+                    if isinstance(record, Schema):
+                        schemas[record.id] = record.name
+                    elif isinstance(record, Channel):
+                        channels[record.id] = (record.topic, schemas.get(record.schema_id))
+                    elif isinstance(record, McapMessage):
+                        topic, msgtype = channels[record.channel_id]
+                        if topics is None or topic in topics:
+                            count += 1
+                            yield BagMessage(topic, _decode(path, record.data, msgtype, topic),
+                                             record.log_time)
+        except BagError:
+            raise
+        except Exception as exc:  # noqa: B902 - whatever a damaged file makes the reader raise
+            raise BagError(f'{path}: the bag is cut off or corrupt ({why}); read {count} '
+                           f'messages of {file.name} before: {type(exc).__name__} {exc}') \
+                from None
+    raise BagError(f'{path}: the bag was not closed ({why}); read its {count} messages')
 
 
 def _stamp(t_ns: int):

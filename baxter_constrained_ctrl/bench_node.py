@@ -32,6 +32,7 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import JointState
 
     config_file = Path(config_file) if config_file else config_path('controller')
@@ -47,7 +48,8 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
     with tempfile.TemporaryDirectory() as tmp:
         params = Path(tmp) / 'bench.yaml'
         params.write_text(yaml.safe_dump(document))
-        rclpy.init(args=[])
+        # no rclpy signal handlers: Ctrl-C / SIGTERM reach our finally with the context alive
+        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node('baxter_ctrl_bench')
         node.create_subscription(JointState, '/controller_node/metrics',
                                  lambda m: samples.append(dict(zip(m.name, m.position))), 1000)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+import signal
 import sys
 from typing import Callable
 
@@ -108,7 +109,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     """Mock + controller in separate processes over DDS, recorded, summarised."""
     from .demo import run_demo
-    result = run_demo(args.config, args.duration, args.bag)
+    result = run_demo(args.config, args.duration, args.bag, parse_overrides(args.set))
     print(_analysis_summary(result))
     ok = (result['max_abs_error_mm'] is not None and result['joint_limit_violations'] == 0
           and result['speed_limit_violations'] == 0)
@@ -246,6 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--duration', type=float, help='trajectory duration [s] (default: the '
                    "file's)")
     p.add_argument('--bag', metavar='DIR', help='bag directory (default out/demo-<time>)')
+    p.add_argument('--set', action='append', metavar='KEY=VALUE',
+                   help='override one controller parameter (YAML value), repeatable')
     p.set_defaults(handler=cmd_demo)
 
     p = sub.add_parser('analyze', help='recompute and check a recorded run')
@@ -263,17 +266,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # SIGTERM ends a run like Ctrl-C: clean-up (bags closed, nodes stopped) still happens
+    signal.signal(signal.SIGTERM, _interrupt)
     try:
         return args.handler(args)
     except BaxterCtrlError as exc:
         print(f'baxter_ctrl: error: {exc}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print('baxter_ctrl: interrupted', file=sys.stderr)
+        print('baxter_ctrl: interrupted; what was recorded is closed and readable',
+              file=sys.stderr)
         return 130
 
 

@@ -30,10 +30,11 @@ DRAIN_S = 0.5
 POLL_S = 0.05
 
 
-def _parameter_file(config_file: Path, duration_s: float | None, directory: Path) -> Path:
+def _parameter_file(config_file: Path, duration_s: float | None, directory: Path,
+                    overrides: dict | None = None) -> Path:
     """Write the parameter file both nodes get: ``config_file`` with the demo's overrides."""
     document = yaml.safe_load(config_file.read_text()) or {}
-    controller = dict(read_node_parameters(config_file, NODE_NAME))
+    controller = {**read_node_parameters(config_file, NODE_NAME), **(overrides or {})}
     controller['autostart'] = False       # started once the recorder hears everything
     if duration_s is not None:
         controller['duration'] = float(duration_s)
@@ -45,12 +46,13 @@ def _parameter_file(config_file: Path, duration_s: float | None, directory: Path
 
 
 def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
-             log=print) -> dict:
+             overrides: dict | None = None, log=print) -> dict:
     """Run the demo; return the analysis of its bag (raises `BaxterCtrlError` on failure)."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env = dict(os.environ)
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
     from .analysis import analyze_bag
     from .bagio import BagWriter
     from .nodes.recorder import BagRecorder
@@ -58,11 +60,12 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     config_file = Path(config_file) if config_file else config_path('controller')
     bag_path = Path(bag) if bag else Path('out') / time.strftime('demo-%Y%m%d-%H%M%S')
     with tempfile.TemporaryDirectory() as tmp:
-        params = _parameter_file(config_file, duration_s, Path(tmp))
+        params = _parameter_file(config_file, duration_s, Path(tmp), overrides)
         duration = load_config(params).duration
         writer = BagWriter(bag_path)
         (bag_path / 'parameters.yaml').write_text(params.read_text())
-        rclpy.init(args=[])
+        # no rclpy signal handlers: Ctrl-C / SIGTERM reach our finally with the context alive
+        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
         recorder = BagRecorder(writer)
         executor = SingleThreadedExecutor()
         executor.add_node(recorder)

@@ -1,0 +1,161 @@
+"""rosbag2 MCAP bags: written and read back, analysed, replayed, interrupted, damaged."""
+
+import json
+import os
+from pathlib import Path
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from baxter_constrained_ctrl.analysis import analyze_bag
+from baxter_constrained_ctrl.bagio import BagWriter, joint_state, read_bag, TOPICS
+from baxter_constrained_ctrl.errors import BagError
+from baxter_constrained_ctrl.recording import write_simulation_bag
+from baxter_constrained_ctrl.replay import replay_bag
+from baxter_constrained_ctrl.resources import config_path
+from baxter_constrained_ctrl.simulation import simulate
+from helpers import default_config
+from mcap.reader import make_reader
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Reader
+import yaml
+
+BAGS = Path(__file__).resolve().parent.parent / 'bags'
+SAMPLES = ['demo_qp', 'demo_closed_form']
+
+
+def test_written_bag_reads_back_with_rosbags_and_mcap(tmp_path):
+    bag = tmp_path / 'bag'
+    names = ['right_s0', 'right_s1']
+    with BagWriter(bag) as writer:
+        for i in range(50):
+            t = 1_700_000_000_000_000_000 + i * 10_000_000
+            writer.write_message('/robot/joint_states', t, joint_state(t, names, [0.1 * i, 2.0]))
+    with Reader(bag) as reader:
+        assert reader.message_count == 50
+        assert [c.msgtype for c in reader.connections
+                if c.topic == '/robot/joint_states'] == ['sensor_msgs/msg/JointState']
+    positions = [m.msg.position[0] for m in read_bag(bag)]
+    np.testing.assert_allclose(positions, 0.1 * np.arange(50))
+    with open(next(bag.glob('*.mcap')), 'rb') as f:
+        reader = make_reader(f)
+        assert reader.get_summary().statistics.message_count == 50
+        assert reader.get_header().profile == 'ros2'
+
+
+def test_metadata_is_what_rosbag2_jazzy_writes(tmp_path):
+    config = default_config(duration=0.5)
+    bag = tmp_path / 'sim'
+    write_simulation_bag(bag, config, simulate(config, 'closed_form', keep_records=True))
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    assert set(topics) == set(TOPICS)
+    for name, entry in topics.items():
+        meta = entry['topic_metadata']
+        assert meta['type'] == TOPICS[name] and meta['serialization_format'] == 'cdr'
+        assert meta['offered_qos_profiles'][0]['reliability'] == 'reliable'
+        assert meta['type_description_hash'].startswith('RIHS01_')
+    assert info['message_count'] == sum(t['message_count'] for t in topics.values())
+    assert topics['/robot/joint_states']['message_count'] == 50
+    assert info['duration']['nanoseconds'] == 490_000_000          # 50 samples, T = 10 ms
+    assert info['relative_file_paths'] == ['sim.mcap']
+
+
+def test_simulated_bag_analyses_like_the_simulation_and_replays_exactly(tmp_path):
+    config = default_config(duration=2.0, scaling='raw')
+    report = simulate(config, 'qp', keep_records=True)
+    bag = tmp_path / 'sim'
+    write_simulation_bag(bag, config, report)
+    result = analyze_bag(bag)
+    assert result['W_M'] == pytest.approx(report.W_M, rel=1e-12)
+    assert result['W_C'] == pytest.approx(report.W_C, rel=1e-12)
+    assert result['max_abs_error_mm'] == pytest.approx(report.max_abs_error_mm, rel=1e-9)
+    assert result['complete'] and result['disagreement']['tool_position_mm'] == 0.0
+    assert replay_bag(bag)['max_abs_difference_rad_s'] == 0.0
+    other = replay_bag(bag, overrides={'alpha': 1.0})
+    assert other['max_abs_difference_rad_s'] > 1e-3            # alpha matters
+
+
+@pytest.mark.parametrize('name', SAMPLES)
+def test_sample_bags_give_the_figures_stored_beside_them(name):
+    stored = json.loads((BAGS / f'{name}.analysis.json').read_text())
+    result = analyze_bag(BAGS / name)
+    for key in ('W_M', 'W_C', 'max_abs_error_mm', 'max_constraint_velocity_mm_s',
+                'samples', 'commands', 'joint_limit_violations', 'speed_limit_violations'):
+        assert result[key] == pytest.approx(stored[key], rel=1e-9), key
+    assert result['max_abs_error_mm'] <= 5.0
+
+
+@pytest.mark.parametrize('name', SAMPLES)
+def test_replaying_a_sample_bag_with_its_own_settings_reproduces_its_commands(name):
+    result = replay_bag(BAGS / name)
+    assert result['periods'] >= 700
+    assert result['max_abs_difference_rad_s'] <= 1e-9
+    assert result['max_abs_recorded_rad_s'] > 0.01
+
+
+def damaged_copy(tmp_path, how):
+    bag = tmp_path / 'damaged'
+    shutil.copytree(BAGS / 'demo_qp', bag)
+    mcap = next(bag.glob('*.mcap'))
+    size = mcap.stat().st_size
+    with open(mcap, 'r+b') as f:
+        if how == 'truncate':
+            f.truncate(size // 2)
+        else:
+            f.seek(int(size * 0.75))
+            f.write(b'\x00\xff' * 3000)
+    return bag
+
+
+def test_truncated_bag_gives_a_clear_error(tmp_path):
+    bag = damaged_copy(tmp_path, 'truncate')
+    with pytest.raises(BagError, match='cut off or corrupt'):
+        analyze_bag(bag)
+    result = subprocess.run([sys.executable, '-m', 'baxter_constrained_ctrl', 'analyze',
+                             str(bag)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and 'Traceback' not in result.stderr
+    assert 'cut off or corrupt' in result.stderr
+
+
+def test_corrupt_bag_is_analysed_as_far_as_it_reads(tmp_path):
+    result = analyze_bag(damaged_copy(tmp_path, 'corrupt'))
+    assert result['complete'] is False and 'read_error' in result
+    assert result['samples'] > 100
+
+
+def test_not_a_bag_is_refused(tmp_path):
+    with pytest.raises(BagError, match='not a directory'):
+        analyze_bag(tmp_path / 'missing')
+    with pytest.raises(BagError, match='no .mcap file'):
+        analyze_bag(tmp_path)
+
+
+def test_an_interrupted_demo_leaves_a_readable_bag(tmp_path):
+    bag = tmp_path / 'interrupted'
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    demo = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl', 'demo',
+                             '--duration', '30', '--bag', str(bag)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 60
+    output = ''
+    for line in demo.stdout:
+        output += line
+        if 'tracking started' in line or time.monotonic() > deadline:
+            break
+    time.sleep(3.0)
+    demo.send_signal(signal.SIGTERM)
+    rest, _ = demo.communicate(timeout=60)
+    output += rest
+    assert demo.returncode == 130, output
+    assert 'Traceback' not in output
+    assert (bag / 'metadata.yaml').is_file()
+    states = list(read_bag(bag, ['/robot/joint_states']))
+    assert len(states) > 100
+    # the nodes were stopped too: nothing of the demo keeps running
+    ps = subprocess.run(['ps', '-eo', 'args'], capture_output=True, text=True).stdout
+    assert str(config_path('controller')) not in ps and 'demo_parameters.yaml' not in ps
