@@ -13,10 +13,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Iterator, NamedTuple
 
-import numpy as np
-
 from mcap.records import Channel, Message as McapMessage, Schema
 from mcap.stream_reader import StreamReader
+import numpy as np
 from rosbags.interfaces import (
     Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime)
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
