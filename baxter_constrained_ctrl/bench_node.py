@@ -69,8 +69,10 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
                 raise BaxterCtrlError('the controller never started tracking')
             log(f'bench --node: tracking at {rate_hz:g} Hz, measuring {duration_s:g} s')
             first = len(samples)
+            rss_start = _rss_mb(children[1].pid)
             time.sleep(duration_s)
             measured = samples[first:]
+            rss_end = _rss_mb(children[1].pid)
         finally:
             for child in children:
                 child.send_signal(2)
@@ -83,7 +85,24 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
             spinner.join(timeout=5)
             node.destroy_node()
             rclpy.try_shutdown()
-    return summarize(measured, rate_hz, duration_s)
+    result = summarize(measured, rate_hz, duration_s)
+    result['controller_rss_mb'] = {'start': rss_start, 'end': rss_end}
+    window = min(int(60 * rate_hz), len(measured) // 2)
+    if duration_s >= 120 and window > 0:        # a soak: the first and the last minute
+        result['first_minute'] = summarize(measured[:window], rate_hz, window / rate_hz)
+        result['last_minute'] = summarize(measured[-window:], rate_hz, window / rate_hz)
+    return result
+
+
+def _rss_mb(pid: int) -> float | None:
+    """Resident memory of a process [MiB] from /proc, or None where there is no /proc."""
+    try:
+        for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        return None
+    return None
 
 
 def summarize(samples: list[dict], rate_hz: float, duration_s: float) -> dict:
@@ -118,11 +137,22 @@ def summarize(samples: list[dict], rate_hz: float, duration_s: float) -> dict:
 
 
 def format_node_bench(r: dict) -> str:
-    """Readable lines of `bench_node`'s result."""
+    """Return readable lines of `bench_node`'s result."""
     def line(name, s):
         return (f'{name:26s} median {s["median_ms"]:7.3f} ms  p99 {s["p99_ms"]:7.3f} ms  '
                 f'max {s["max_ms"]:7.3f} ms')
-    return '\n'.join([
+    rss = r.get('controller_rss_mb', {})
+    extra = []
+    if rss.get('start') is not None:
+        extra.append(f"controller memory (RSS): {rss['start']:.1f} MiB at the start, "
+                     f"{rss['end']:.1f} MiB at the end")
+    for key in ('first_minute', 'last_minute'):
+        if key in r:
+            m = r[key]
+            extra.append(f"{key.replace('_', ' ')}: late {m['late_share'] * 100:.2f} %, "
+                         f"start->publish p99 {m['period_start_to_publish']['p99_ms']:.3f} ms, "
+                         f"joint-state age p99 {m['joint_state_age']['p99_ms']:.3f} ms")
+    return '\n'.join(extra + [
         f"controller at {r['rate_hz']:g} Hz for {r['duration_s']:g} s: "
         f"{r['periods_measured']} periods measured ({r['periods_expected']} expected, "
         f"{r['periods_skipped']} skipped)",

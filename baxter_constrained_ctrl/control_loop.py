@@ -237,16 +237,16 @@ class ControlLoop:
             faults.append(Fault('qp_fallback', command.detail))
         elif command.status is Status.SPEED_SCALED:
             faults.append(Fault('speed_scaled', command.detail))
-        elif command.status is Status.LIMIT_SCALED:
-            faults.append(Fault('near_joint_limit', command.detail))
         elif command.status is Status.SINGULAR:
             faults.append(Fault('near_singularity', command.detail))
         arm = self.system.arm
-        near = np.minimum(evaluation.q - arm.lower_limits_rad, arm.upper_limits_rad - evaluation.q)
-        if np.any(near < NEAR_LIMIT_RAD) and command.status is not Status.LIMIT_SCALED:
-            which = [self.joints[i] for i in np.flatnonzero(near < NEAR_LIMIT_RAD)]
-            faults.append(Fault('near_joint_limit', f'within {NEAR_LIMIT_RAD} rad of a limit: '
-                                f'{which}'))
+        room = np.minimum(evaluation.q - arm.lower_limits_rad,
+                          arm.upper_limits_rad - evaluation.q)
+        near = [self.joints[i] for i in np.flatnonzero(room < NEAR_LIMIT_RAD)]
+        if near or command.status is Status.LIMIT_SCALED:
+            detail = command.detail if command.status is Status.LIMIT_SCALED else ''
+            faults.append(Fault('near_joint_limit', '; '.join(filter(None, [
+                detail, f'within {NEAR_LIMIT_RAD} rad of a limit: {near}' if near else '']))))
         return faults
 
 

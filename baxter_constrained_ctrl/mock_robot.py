@@ -37,6 +37,7 @@ class MockArm:
     _last_command_s: float = field(default=-np.inf, init=False)
     clamped_speed: int = field(default=0, init=False)
     timeouts: int = field(default=0, init=False)
+    angle_clamps: int = field(default=0, init=False)   # integrations stopped at a limit
 
     def __post_init__(self) -> None:
         self.q = self.arm.check_configuration(self.q).copy()
@@ -63,5 +64,6 @@ class MockArm:
             self.velocity = np.zeros(self.arm.n)
         q = self.q + self.velocity * dt_s
         at_limit = (q < self.arm.lower_limits_rad) | (q > self.arm.upper_limits_rad)
+        self.angle_clamps += int(np.any(at_limit))
         self.q = np.clip(q, self.arm.lower_limits_rad, self.arm.upper_limits_rad)
         self.velocity = np.where(at_limit, 0.0, self.velocity)

@@ -3,3 +3,69 @@
 import os
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+from pathlib import Path  # noqa: E402 - after the environment is set
+import re  # noqa: E402
+
+import pytest  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+_CAMPAIGN: list[dict] = []
+
+
+@pytest.fixture
+def campaign():
+    """Record one row of the reliability table: what was tried and what was seen."""
+    def record(scenario: str, tries: int, required: str, seen: str) -> None:
+        _CAMPAIGN.append({'scenario': scenario, 'tries': tries, 'required': required,
+                          'seen': seen})
+    return record
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Write the reliability table of this run (and into the README when asked)."""
+    if not _CAMPAIGN:
+        return
+    lines = ['| input or fault | tries | behaviour required | behaviour seen |',
+             '|---|---|---|---|']
+    lines += [f"| {r['scenario']} | {r['tries']} | {r['required']} | {r['seen']} |"
+              for r in _CAMPAIGN]
+    table = '\n'.join(lines) + '\n'
+    out = ROOT / 'out'
+    out.mkdir(exist_ok=True)
+    (out / 'reliability.md').write_text(table)
+    if os.environ.get('BAXTER_UPDATE_README') == '1' and exitstatus == 0:
+        readme = ROOT / 'README.md'
+        text = readme.read_text()
+        text = re.sub(r'(<!-- reliability:begin -->\n).*?(<!-- reliability:end -->)',
+                      lambda m: m.group(1) + table + m.group(2), text, flags=re.S)
+        readme.write_text(text)
+
+
+@pytest.fixture
+def ros():
+    """Yield (make_controller, probe, context, executor) on a fresh rclpy context."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from baxter_constrained_ctrl.nodes.controller_node import ControllerNode
+    from ros_probe import Probe
+    context = Context()
+    rclpy.init(context=context, args=[])
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def make_controller(**overrides):
+        params = [Parameter(k, value=v) for k, v in overrides.items()]
+        node = ControllerNode(context=context, parameter_overrides=params)
+        executor.add_node(node)
+        nodes.append(node)
+        return node
+    probe = Probe(context, executor)
+    yield make_controller, probe, context, executor
+    for node in nodes:
+        node.destroy_node()
+    probe.node.destroy_node()
+    executor.shutdown()
+    rclpy.shutdown(context=context)

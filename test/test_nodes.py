@@ -6,96 +6,19 @@ Each test has its own rclpy context and a single-threaded executor spun in bound
 the commands, diagnostics and metrics.
 """
 
-import random
 import time
 
 from baxter_constrained_ctrl.mock_robot import BAXTER_JOINTS
-from baxter_constrained_ctrl.nodes.controller_node import ControllerNode, StartupError
+from baxter_constrained_ctrl.nodes.controller_node import StartupError
 from baxter_constrained_ctrl.nodes.mock_baxter import MockBaxter
-from diagnostic_msgs.msg import DiagnosticArray
 from helpers import THETA0
 import numpy as np
 import pytest
 from rcl_interfaces.srv import SetParameters
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
-
-ARM = ['right_s0', 'right_s1', 'right_e0', 'right_e1', 'right_w0', 'right_w1', 'right_w2']
-
-
-class Probe:
-    """A fake Baxter: publishes joint states, records what the controller sends."""
-
-    def __init__(self, context, executor):
-        self.node = rclpy.create_node('probe', context=context)
-        executor.add_node(self.node)
-        self.executor = executor
-        self.state_pub = self.node.create_publisher(JointState, '/robot/joint_states', 10)
-        self.commands, self.diagnostics, self.metrics = [], [], []
-        self.node.create_subscription(Float64MultiArray, '/right_arm_velocity_controller/'
-                                      'commands', lambda m: self.commands.append(
-                                          (time.monotonic(), np.array(m.data))), 100)
-        self.node.create_subscription(DiagnosticArray, '/diagnostics',
-                                      lambda m: self.diagnostics.extend(m.status), 100)
-        self.node.create_subscription(JointState, '/controller_node/metrics',
-                                      lambda m: self.metrics.append(dict(
-                                          zip(m.name, m.position))), 100)
-
-    def publish(self, q=THETA0, names=None, positions=None, shuffle=True):
-        names = list(BAXTER_JOINTS) if names is None else names
-        if positions is None:
-            full = dict.fromkeys(BAXTER_JOINTS, 0.3)
-            full.update(zip(ARM, q))
-            if shuffle:
-                names = random.sample(names, len(names))
-            positions = [full[n] for n in names]
-        msg = JointState(name=names, position=[float(p) for p in positions])
-        msg.header.stamp = self.node.get_clock().now().to_msg()
-        self.state_pub.publish(msg)
-
-    def spin(self, seconds, publish=None, rate_hz=100.0):
-        """Spin for ``seconds``, calling ``publish()`` at ``rate_hz`` if given."""
-        end = time.monotonic() + seconds
-        next_pub = time.monotonic()
-        while time.monotonic() < end:
-            if publish is not None and time.monotonic() >= next_pub:
-                publish()
-                next_pub += 1.0 / rate_hz
-            self.executor.spin_once(timeout_sec=0.002)
-
-    def faults(self, since=0):
-        return {v.value for s in self.diagnostics[since:] for v in s.values
-                if v.key == 'faults'} - {''}
-
-    def modes(self, since=0):
-        return [v.value for s in self.diagnostics[since:] for v in s.values if v.key == 'mode']
-
-
-@pytest.fixture
-def ros():
-    context = Context()
-    rclpy.init(context=context, args=[])
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-
-    def make_controller(**overrides):
-        params = [Parameter(k, value=v) for k, v in overrides.items()]
-        node = ControllerNode(context=context, parameter_overrides=params)
-        executor.add_node(node)
-        nodes.append(node)
-        return node
-    probe = Probe(context, executor)
-    yield make_controller, probe, context, executor
-    for node in nodes:
-        node.destroy_node()
-    probe.node.destroy_node()
-    executor.shutdown()
-    rclpy.shutdown(context=context)
 
 
 def test_shuffled_full_baxter_joint_state_is_matched_by_name(ros):

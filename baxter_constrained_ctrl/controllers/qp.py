@@ -102,6 +102,9 @@ class QPController:
         """Track ``trajectory``; with ``normalized`` scaling fix ``s_M, s_C`` from this pose."""
         self.trajectory = trajectory
         self.fallback.start(evaluation, trajectory)
+        # a new run: the last run's solution is no guide (OSQP failed to converge from it
+        # after a restart at another pose)
+        self.solver.warm_start(x=np.zeros(self.nz + 3), y=np.zeros(self._l.size))
         if self.scaling == 'normalized':
             self.scale_M = max(evaluation.w_M, 1e-12)
             self.scale_C = max(evaluation.w_C_damped, 1e-12)
