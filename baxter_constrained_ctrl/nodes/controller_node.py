@@ -20,9 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
@@ -30,8 +28,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from .ros_common import (declare_all, init_without_signal_handlers, now_s, print_help,
-                         stamp_ns, wants_help)
+from .ros_common import declare_all, now_s, run_node, stamp_ns
 from ..control_loop import ControlLoop, LoopOutput
 from ..errors import BaxterCtrlError
 from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
@@ -198,28 +195,9 @@ class ControllerNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Run the node until Ctrl-C or SIGTERM; publish zero velocities once before exiting."""
-    if wants_help(argv):
-        print_help('controller_node', __doc__.strip().split('\n\n')[0], CONTROLLER_PARAMETERS)
-        return 0
-    init_without_signal_handlers(argv)
-    try:
-        node = ControllerNode()
-    except StartupError as exc:
-        print(f'controller_node: refusing to start: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        try:
-            node.publish_command(np.zeros(len(node.loop.joints)))
-        except Exception:  # noqa: B902 - the context may already be gone
-            pass
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node('controller_node', __doc__.strip().split('\n\n')[0],
+                    CONTROLLER_PARAMETERS, ControllerNode, (StartupError,),
+                    lambda node: node.publish_command(np.zeros(len(node.loop.joints))), argv)
 
 
 if __name__ == '__main__':

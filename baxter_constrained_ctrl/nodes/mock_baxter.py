@@ -16,13 +16,11 @@ import sys
 import time
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from .ros_common import declare_all, init_without_signal_handlers, print_help, wants_help
+from .ros_common import declare_all, run_node
 from ..errors import BaxterCtrlError
 from ..kinematics import ARM_JOINTS, ArmModel
 from ..mock_robot import BAXTER_JOINTS, MockArm
@@ -115,24 +113,8 @@ class MockBaxter(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Run the mock until Ctrl-C or SIGTERM."""
-    if wants_help(argv):
-        print_help('mock_baxter', __doc__.strip().split('\n\n')[0], MOCK_PARAMETERS)
-        return 0
-    init_without_signal_handlers(argv)
-    try:
-        node = MockBaxter()
-    except Exception as exc:  # noqa: B902 - any start-up failure is reported, not raised
-        print(f'mock_baxter: refusing to start: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node('mock_baxter', __doc__.strip().split('\n\n')[0], MOCK_PARAMETERS,
+                    MockBaxter, (Exception,), argv=argv)
 
 
 if __name__ == '__main__':

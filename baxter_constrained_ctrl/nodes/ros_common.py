@@ -11,10 +11,11 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
@@ -88,3 +89,39 @@ def now_s(node: Node) -> float:
 def stamp_ns(stamp) -> int:
     """Convert a builtin_interfaces/Time to integer nanoseconds."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def run_node(prog: str, summary: str, specs: Iterable[ParameterSpec],
+             make_node: Callable[[], Node], startup_errors: tuple,
+             before_exit: Callable[[Node], None] | None = None,
+             argv: list[str] | None = None) -> int:
+    """
+    Run a node as ``main()`` does: --help, start-up refusal, spin, clean exit.
+
+    Returns the exit status: 0, or 2 when the node refuses to start (``startup_errors``),
+    with the reason on stderr. ``before_exit`` runs while the context is still valid (the
+    controller publishes its last zero command there).
+    """
+    if wants_help(argv):
+        print_help(prog, summary, specs)
+        return 0
+    init_without_signal_handlers(argv)
+    try:
+        node = make_node()
+    except startup_errors as exc:
+        print(f'{prog}: refusing to start: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if before_exit is not None:
+            try:
+                before_exit(node)
+            except Exception:  # noqa: B902 - the context may already be gone
+                pass
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
