@@ -38,7 +38,7 @@ def scale_into_limits(theta_dot: np.ndarray, q: np.ndarray, dt_s: float,
     if not np.all(np.isfinite(theta_dot)):
         return Scaled(np.zeros_like(theta_dot), 0.0, 'non-finite')
     speed = np.abs(theta_dot)
-    with np.errstate(divide='ignore', invalid='ignore'):
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
         f_speed = np.min(np.where(speed > speed_limit, speed_limit / speed, 1.0))
         step = theta_dot * dt_s
         room = np.where(step > 0, upper - q, lower - q)          # signed room left
