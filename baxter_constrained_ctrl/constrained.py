@@ -204,7 +204,7 @@ class ConstrainedArm:
 
 def _null_basis(B: np.ndarray) -> np.ndarray:
     """Orthonormal basis of null(B), shape (cols, cols - rank), B of full row rank."""
-    _, _, Vt = np.linalg.svd(B)
+    _, _, Vt = _svd(B)
     return Vt[B.shape[0]:].T
 
 

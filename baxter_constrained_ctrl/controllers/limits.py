@@ -35,17 +35,20 @@ def scale_into_limits(theta_dot: np.ndarray, q: np.ndarray, dt_s: float,
     A joint already outside its angle range may only move back towards it; if the command
     moves it further out, ``f = 0`` (halt). Non-finite commands give ``f = 0``.
     """
+    reached = q + theta_dot * dt_s
+    if (np.abs(theta_dot) <= speed_limit).all() and (reached >= lower).all() \
+            and (reached <= upper).all():
+        return Scaled(theta_dot, 1.0, '')        # the common case, decided in four ops
     if not np.all(np.isfinite(theta_dot)):
         return Scaled(np.zeros_like(theta_dot), 0.0, 'non-finite')
     speed = np.abs(theta_dot)
-    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
-        f_speed = np.min(np.where(speed > speed_limit, speed_limit / speed, 1.0))
-        step = theta_dot * dt_s
-        room = np.where(step > 0, upper - q, lower - q)          # signed room left
-        f_joint = np.where(step != 0, room / step, np.inf)
-        f_angle = np.min(np.where(step != 0, np.clip(f_joint, 0.0, np.inf), 1.0))
-    f_angle = min(f_angle, 1.0)
-    factor = float(min(f_speed, f_angle, 1.0))
+    over = speed > speed_limit
+    f_speed = float((speed_limit[over] / speed[over]).min()) if over.any() else 1.0
+    step = theta_dot * dt_s
+    moving = step != 0.0
+    room = np.where(step > 0, upper - q, lower - q)[moving]      # signed room left
+    f_angle = float(max((room / step[moving]).min(), 0.0)) if moving.any() else 1.0
+    factor = min(f_speed, f_angle, 1.0)
     if factor >= 1.0:
         return Scaled(theta_dot, 1.0, '')
     limited_by = 'speed' if f_speed <= f_angle else 'angle'
