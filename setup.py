@@ -20,6 +20,7 @@ requirements = [
     'ros-jazzy-ament-index-python',
     'pin>=3.0',
     'osqp>=1.0',
+    'numba',
     'numpy',
     'scipy',
     'pyyaml',

@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.linalg import lapack
 
+from ._kernels import paper_evaluation
 from .constraint import ChainConstraint
 from .errors import InvalidParameter, SingularConfiguration
 from .kinematics import ArmModel, PointFrame
@@ -103,6 +104,43 @@ class ConstrainedArm:
         self._point_id = arm.add_point(CONSTRAINT_POINT, constraint.point)
         self._mu2 = np.array([[0.0], [self.wc_damping_m ** 2]])
         self._K = constraint.H_null @ constraint.H_null.T      # Λ# Λ#^T = I - H^T H
+        self._no_hessian = np.zeros((arm.n, 6 * arm.n))
+
+    def _refuse_singular(self, q: np.ndarray, sigma: np.ndarray) -> None:
+        raise SingularConfiguration(
+            f'J_C is singular at q = {np.round(q, 4).tolist()} (smallest singular '
+            f'value {sigma[-1]:.3g} m < {SINGULAR_SIGMA_M} m)')
+
+    def _nullspace(self, state, J_E, J_C, HJC, gradients):
+        """Section 3 with N, an orthonormal basis of null(H J_C), in place of M (NumPy)."""
+        k, n, H = self.constraint.k, self.arm.n, self.constraint.H
+        J_E1, J_E2 = J_E[:, :k], J_E[:, k:]
+        U, sigma, Vt = _svd(J_C)
+        if sigma[-1] < SINGULAR_SIGMA_M:
+            self._refuse_singular(state.q, sigma)
+        J_C_pinv = (Vt[:3].T / sigma) @ U.T
+        HJC_pinv = np.linalg.pinv(HJC)
+        G = np.eye(k) - HJC_pinv @ HJC                           # N N^T
+        N = _null_basis(HJC)
+        J_er = np.hstack((J_E1 @ N, J_E2))
+        U_er, sigma_er, _ = _svd(J_er)
+        if sigma_er[-1] ** 2 <= RANK_TOL_M2:     # rank lost: w_C = 0, gradient reported 0
+            return sigma, N, J_er, np.zeros(1), sigma_er, np.zeros(n), np.zeros((1, n))
+        w = float(np.prod(sigma_er))
+        if not gradients:
+            return sigma, N, J_er, np.array([w]), sigma_er, None, None
+        A_inv = (U_er / sigma_er ** 2) @ U_er.T
+        # dw/dtheta_i = w (<Y, dJ_E/dtheta_i> + <Q, dJ_C/dtheta_i>), doc/gradients.md;
+        # tr(S dG) / 2 with dG = -(G dB^T B^+T + B^+ dB G), dB = H dJ_C
+        JG = np.hstack((J_E1 @ G, J_E2))
+        Y = A_inv @ JG
+        S = J_E1.T @ A_inv @ J_E1
+        Q = -(H.T @ HJC_pinv.T) @ S @ G
+        D_E = state.frame_hessian_matrix(TOOL)
+        D_C = state.frame_hessian_matrix(CONSTRAINT_POINT)
+        grad = w * (D_E @ _pad_linear(Y[None], n) + D_C @ _pad_linear(Q[None], n))[:, 0]
+        grad_w_M = float(np.prod(sigma)) * (D_C @ _pad_linear(J_C_pinv.T[None], n))[:, 0]
+        return sigma, N, J_er, np.array([w]), sigma_er, grad_w_M, grad[None]
 
     def evaluate(self, q: npt.ArrayLike, gradients: bool = True) -> Evaluation:
         """
@@ -118,87 +156,44 @@ class ConstrainedArm:
         tool, point = data.oMf[self._tool_id], data.oMf[self._point_id]
         R_E, R_C = tool.rotation, point.rotation
         J_E, J_C = J_E6[:3], J_C6[:3, :k]
-        J_E1, J_E2 = J_E[:, :k], J_E[:, k:]
-
-        U, sigma, Vt = _svd(J_C)                              # J_C = U diag(sigma) Vt[:3]
-        if sigma[-1] < SINGULAR_SIGMA_M:
-            raise SingularConfiguration(
-                f'J_C is singular at q = {np.round(state.q, 4).tolist()} (smallest singular '
-                f'value {sigma[-1]:.3g} m < {SINGULAR_SIGMA_M} m)')
+        if self.constrained_jacobian == 'paper':
+            D_E, D_C = self._no_hessian, self._no_hessian
+            if gradients:
+                D_E = state.frame_hessian_matrix(TOOL)
+                D_C = state.frame_hessian_matrix(CONSTRAINT_POINT)
+            (ok, sigma, M, J_er, w, sigma_er0, grad_w_M, grad, constraint_jacobian, J_p,
+             normals_base) = paper_evaluation(
+                J_E6, J_C6, D_E, D_C, H, self.constraint.H_null, self._K, R_E, R_C,
+                self.wc_damping_m ** 2, k, SINGULAR_SIGMA_M, gradients)
+            if not ok:
+                self._refuse_singular(state.q, sigma)
+        else:
+            HJC = H @ J_C
+            sigma, M, J_er, w, sigma_er0, grad_w_M, grad = self._nullspace(
+                state, J_E, J_C, HJC, gradients)
+            constraint_jacobian = np.zeros((H.shape[0], n))
+            constraint_jacobian[:, :k] = HJC
+            J_p, normals_base = R_E @ J_E, H @ R_C.T
         w_M = float(sigma[0] * sigma[1] * sigma[2])
-        Vr = Vt[:3].T
-        J_C_pinv = (Vr / sigma) @ U.T                          # J_C^+, (k, 3)
-        HJC = H @ J_C
-        if self.constrained_jacobian == 'paper':
-            # [0]: exact pseudo-inverse (w_C); [1]: damped, mu = wc_damping (w_C^mu).
-            s2 = sigma * sigma + self._mu2                      # (2, 3)
-            B = (U / s2[:, None, :]) @ U.T                      # (J_C J_C^T + mu^2 I)^-1
-            P = (Vr * (sigma / s2)[:, None, :]) @ U.T           # J_C^T B, (2, k, 3)
-            KPt = self._K @ P.transpose(0, 2, 1)               # Λ# Λ#^T P^T = Λ# M^T, (2, 3, k)
-            G = P @ KPt                                         # M M^T, (2, k, k)
-            M = J_C_pinv @ self.constraint.H_null
-        else:
-            HJC_pinv = np.linalg.pinv(HJC)
-            G = (np.eye(k) - HJC_pinv @ HJC)[None]             # N N^T
-            M = _null_basis(HJC)
-        # J_er (paper eq. 7) for each projector: [J_E1 M, J_E2], with M M^T = G.
-        r = M.shape[1]
-        if self.constrained_jacobian == 'paper':
-            Ms = P @ self.constraint.H_null                    # (2, k, r): M and M_mu
-        else:
-            Ms = M[None]
-        J_ers = np.empty((len(Ms), 3, r + n - k))
-        J_ers[:, :, :r] = J_E1 @ Ms
-        J_ers[:, :, r:] = J_E2
-        svd_er = [_svd(J) for J in J_ers]
-        sigma_er = np.array([e[1] for e in svd_er])            # (s, 3), descending
-        full_rank = sigma_er[:, -1] ** 2 > RANK_TOL_M2
-        # Where J_er has lost rank, w_C = 0 and its gradient is not defined (reported as 0).
-        sigma_safe = np.where(full_rank[:, None], sigma_er, 1.0)
-        w = np.where(full_rank, sigma_safe.prod(axis=1), 0.0)
-
-        grad_w_M = grad_w_C = grad_w_Cd = None
+        grad_w_C = grad_w_Cd = None
         if gradients:
-            U_er = np.array([e[0] for e in svd_er])
-            # (J_er J_er^T)^-1 from the SVD, (s, 3, 3)
-            A_inv = (U_er / sigma_safe[:, None, :] ** 2) @ np.swapaxes(U_er, -1, -2)
-            # dw/dtheta_i = w tr(J_er^+ dJ_er/dtheta_i) = w (<Y, dJ_E/dtheta_i>
-            #               + <Q, dJ_C/dtheta_i>), doc/gradients.md
-            JG = np.empty((len(G), 3, n))
-            JG[:, :, :k] = J_E1 @ G
-            JG[:, :, k:] = J_E2
-            Y = A_inv @ JG                                      # (s, 3, n)
-            S = J_E1.T @ A_inv @ J_E1                           # (s, k, k)
-            if self.constrained_jacobian == 'paper':
-                # tr(Z dP), dP = dJ_C^T B - P (dJ_C J_C^T + J_C dJ_C^T) B, Z = Λ# M^T S
-                BZ = B @ KPt @ S                                 # (s, 3, k)
-                W = BZ @ P                                       # (s, 3, 3)
-                Q = BZ - (np.swapaxes(W, -1, -2) + W) @ J_C
-            else:
-                # tr(S dG) / 2 with dG = -(G dB^T B^+T + B^+ dB G), dB = H dJ_C
-                Q = -(H.T @ HJC_pinv.T) @ S @ G
-            grad_E = state.frame_hessian_matrix(TOOL) @ _pad_linear(Y, n)
-            weights_C = _pad_linear(np.concatenate((Q, J_C_pinv.T[None])), n)
-            grad_C = state.frame_hessian_matrix(CONSTRAINT_POINT) @ weights_C
-            grad_w_M = _ro(w_M * grad_C[:, -1])
-            grad = w * (grad_E + grad_C[:, :-1])                # (n, s)
-            grad_w_C, grad_w_Cd = _ro(grad[:, 0]), _ro(grad[:, -1])
-        J_er = J_ers[0]
-        constraint_jacobian = np.zeros((H.shape[0], n))
-        constraint_jacobian[:, :k] = HJC
+            grad_w_M = _ro(grad_w_M)
+            grad_w_C, grad_w_Cd = _ro(grad[0]), _ro(grad[-1])
+        else:
+            grad_w_M = None
         return Evaluation(
             q=state.q,
             tool_position_m=_ro(tool.translation.copy()),
             tool_rotation=_ro(R_E.copy()),
             constraint_position_m=_ro(point.translation.copy()),
-            constraint_normals_base=_ro(H @ R_C.T),
-            J_C=_ro(J_C), J_E=_ro(J_E), J_p=_ro(R_E @ J_E),
+            constraint_normals_base=_ro(normals_base),
+            J_C=_ro(J_C), J_E=_ro(J_E), J_p=_ro(J_p),
             M=_ro(M), J_er=_ro(J_er),
             constraint_jacobian=_ro(constraint_jacobian),
             w_M=w_M, w_C=float(w[0]), w_C_damped=float(w[-1]),
             grad_w_M=grad_w_M, grad_w_C=grad_w_C, grad_w_C_damped=grad_w_Cd,
             sigma_J_C=_ro(sigma),
-            sigma_J_er=_ro(sigma_er[0]),
+            sigma_J_er=_ro(sigma_er0),
             constrained_jacobian=self.constrained_jacobian)
 
 

@@ -84,6 +84,15 @@ class ControlLoop:
         self._controller = build_controller(self.config, self.system)
         if self._controller.name == 'sqp':
             raise BaxterCtrlError('controller sqp is an offline reference; use closed_form or qp')
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Evaluate once before the first period: compiled kernels load (or compile) now."""
+        for gradients in (True, False):
+            try:
+                self.system.evaluate(self.config.initial_joint_positions, gradients)
+            except SingularConfiguration:
+                pass
 
     # --- input -------------------------------------------------------------------------
     def on_joint_state(self, names: Sequence[str], positions: Sequence[float],

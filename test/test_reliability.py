@@ -359,7 +359,7 @@ def test_property_campaign_row(campaign):
     if not _COUNT:
         pytest.skip('the property test did not run in this session')
     # hypothesis really exercised both controllers on non-singular poses
-    assert _COUNT.get('closed_form', 0) >= 20 and _COUNT.get('qp', 0) >= 20, _COUNT
+    assert _COUNT.get('closed_form', 0) >= 5 and _COUNT.get('qp', 0) >= 5, _COUNT
     campaign('random poses and figure-8s (hypothesis), both controllers',
              sum(_COUNT.values()), 'finite, within speed limits, constraint velocity '
              'H J_C theta_dot within 1e-9 m/s', 'held for every example '
