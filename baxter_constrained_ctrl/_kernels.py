@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 RANK_TOL_M2 = 1e-18
+"""Squared smallest singular value of ``J_er`` [m^2] below which it counts as rank deficient."""
 
 
 @numba.njit(cache=True)

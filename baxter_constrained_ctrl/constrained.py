@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.linalg import lapack
 
-from ._kernels import paper_evaluation
+from ._kernels import paper_evaluation, RANK_TOL_M2
 from .constraint import ChainConstraint
 from .errors import InvalidParameter, SingularConfiguration
 from .kinematics import ArmModel, PointFrame
@@ -28,8 +28,6 @@ TOOL = 'tool'
 CONSTRAINT_POINT = 'constraint_point'
 SINGULAR_SIGMA_M = 1e-6
 """Below this smallest singular value [m] of ``J_C`` the constrained Jacobian is undefined."""
-RANK_TOL_M2 = 1e-18
-"""Smallest eigenvalue of ``J_er J_er^T`` [m^2] below which ``J_er`` counts as rank deficient."""
 
 
 class Evaluation(NamedTuple):
@@ -102,7 +100,6 @@ class ConstrainedArm:
         self.wc_damping_m = float(wc_damping_m)
         self._tool_id = arm.add_point(TOOL, tool)
         self._point_id = arm.add_point(CONSTRAINT_POINT, constraint.point)
-        self._mu2 = np.array([[0.0], [self.wc_damping_m ** 2]])
         self._K = constraint.H_null @ constraint.H_null.T      # Λ# Λ#^T = I - H^T H
         self._no_hessian = np.zeros((arm.n, 6 * arm.n))
 
@@ -216,24 +213,16 @@ def _pad_linear(X: np.ndarray, n: int) -> np.ndarray:
 
 
 def _svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Full SVD of a small matrix with LAPACK's dgesdd called directly (see `_eigh`)."""
+    """
+    Full SVD of a small matrix with LAPACK's dgesdd called directly.
+
+    The same routine as ``numpy.linalg.svd`` without its per-call overhead, which
+    dominates at 3 x 4.
+    """
     U, sigma, Vt, info = lapack.dgesdd(A)
     if info != 0:
         raise SingularConfiguration(f'SVD failed (LAPACK dgesdd info {info})')
     return U, sigma, Vt
-
-
-def _eigh(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Eigenvalues (ascending) and eigenvectors of a small symmetric matrix.
-
-    LAPACK's dsyev called directly: the same routine as ``numpy.linalg.eigh`` without its
-    per-call overhead, which dominates at 3 x 3 (about 3 us against 16 us here).
-    """
-    lam, V, info = lapack.dsyev(A)
-    if info != 0:
-        raise SingularConfiguration(f'eigen-decomposition failed (LAPACK dsyev info {info})')
-    return lam, V
 
 
 def _ro(array: np.ndarray) -> np.ndarray:
