@@ -121,22 +121,23 @@ class ConstrainedArm:
         N = _null_basis(HJC)
         J_er = np.hstack((J_E1 @ N, J_E2))
         U_er, sigma_er, _ = _svd(J_er)
-        if sigma_er[-1] ** 2 <= RANK_TOL_M2:     # rank lost: w_C = 0, gradient reported 0
-            return sigma, N, J_er, np.zeros(1), sigma_er, np.zeros(n), np.zeros((1, n))
-        w = float(np.prod(sigma_er))
+        # Where J_er has lost rank, w_C = 0 and its gradient is not defined (reported as 0).
+        full_rank = sigma_er[-1] ** 2 > RANK_TOL_M2
+        w = float(np.prod(sigma_er)) if full_rank else 0.0
         if not gradients:
             return sigma, N, J_er, np.array([w]), sigma_er, None, None
-        A_inv = (U_er / sigma_er ** 2) @ U_er.T
-        # dw/dtheta_i = w (<Y, dJ_E/dtheta_i> + <Q, dJ_C/dtheta_i>), doc/gradients.md;
-        # tr(S dG) / 2 with dG = -(G dB^T B^+T + B^+ dB G), dB = H dJ_C
-        JG = np.hstack((J_E1 @ G, J_E2))
-        Y = A_inv @ JG
-        S = J_E1.T @ A_inv @ J_E1
-        Q = -(H.T @ HJC_pinv.T) @ S @ G
-        D_E = state.frame_hessian_matrix(TOOL)
         D_C = state.frame_hessian_matrix(CONSTRAINT_POINT)
-        grad = w * (D_E @ _pad_linear(Y[None], n) + D_C @ _pad_linear(Q[None], n))[:, 0]
         grad_w_M = float(np.prod(sigma)) * (D_C @ _pad_linear(J_C_pinv.T[None], n))[:, 0]
+        grad = np.zeros(n)
+        if full_rank:
+            A_inv = (U_er / sigma_er ** 2) @ U_er.T
+            # dw/dtheta_i = w (<Y, dJ_E/dtheta_i> + <Q, dJ_C/dtheta_i>), doc/gradients.md;
+            # tr(S dG) / 2 with dG = -(G dB^T B^+T + B^+ dB G), dB = H dJ_C
+            Y = A_inv @ np.hstack((J_E1 @ G, J_E2))
+            S = J_E1.T @ A_inv @ J_E1
+            Q = -(H.T @ HJC_pinv.T) @ S @ G
+            D_E = state.frame_hessian_matrix(TOOL)
+            grad = w * (D_E @ _pad_linear(Y[None], n) + D_C @ _pad_linear(Q[None], n))[:, 0]
         return sigma, N, J_er, np.array([w]), sigma_er, grad_w_M, grad[None]
 
     def evaluate(self, q: npt.ArrayLike, gradients: bool = True) -> Evaluation:
