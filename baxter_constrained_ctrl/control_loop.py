@@ -98,20 +98,18 @@ class ControlLoop:
     def on_joint_state(self, names: Sequence[str], positions: Sequence[float],
                        stamp_ns: int, now_s: float) -> Fault | None:
         """Check and keep a joint state (header stamp [ns]); return the fault if refused."""
-        fault = self._check(list(names), positions, stamp_ns)
+        fault, q = self._check(list(names), positions, stamp_ns)
         self._input_fault = fault
         if fault is None:
-            q = np.array([positions[self._index_of(names)[j]] for j in self.joints], float)
             self._input = _Input(q, stamp_ns, now_s)
             self._last_stamp_ns = stamp_ns
         return fault
 
-    def _index_of(self, names: Sequence[str]) -> dict[str, int]:
-        return {name: i for i, name in enumerate(names)}
-
     def _check(self, names: list[str], positions: Sequence[float],
-               stamp_ns: int) -> Fault | None:
-        bad = lambda why: Fault('invalid_input', why)  # noqa: E731
+               stamp_ns: int) -> tuple[Fault | None, np.ndarray | None]:
+        """Return (the fault, None) for a refused state, else (None, arm angles [rad])."""
+        def bad(why: str) -> tuple[Fault, None]:
+            return Fault('invalid_input', why), None
         if len(names) == 0:
             return bad('empty joint state')
         if len(names) != len(positions):
@@ -122,7 +120,7 @@ class ControlLoop:
         missing = [j for j in self.joints if j not in names]
         if missing:
             return bad(f'missing arm joints {missing}')
-        index = self._index_of(names)
+        index = {name: i for i, name in enumerate(names)}
         q = np.array([positions[index[j]] for j in self.joints], dtype=float)
         if not np.all(np.isfinite(q)):
             return bad(f'non-finite arm joint position {q.tolist()}')
@@ -135,7 +133,7 @@ class ControlLoop:
         if self._last_stamp_ns is not None and stamp_ns < self._last_stamp_ns:
             return bad('timestamp went backwards by '
                        f'{(self._last_stamp_ns - stamp_ns) * 1e-9:.6f} s')
-        return None
+        return None, q
 
     # --- commands from the services / parameters ----------------------------------------
     def start(self, now_s: float) -> str:
