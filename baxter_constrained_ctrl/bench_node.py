@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -22,6 +20,7 @@ import numpy as np
 import yaml
 
 from .errors import BaxterCtrlError
+from .nodes.processes import NODES, start_node, stop_node
 from .params import load_config, NODE_NAME, read_node_parameters
 from .resources import config_path
 
@@ -57,11 +56,9 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
         executor.add_node(node)
         spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()
-        children = [subprocess.Popen([sys.executable, '-m',
-                                      f'baxter_constrained_ctrl.nodes.{module}', '--ros-args',
-                                      '--params-file', str(params)], env=dict(os.environ))
-                    for module in ('mock_baxter', 'controller_node')]
+        children = []
         try:
+            children += [start_node(name, params, dict(os.environ)) for name in NODES]
             deadline = time.monotonic() + 30.0
             while not samples and time.monotonic() < deadline:
                 time.sleep(0.05)
@@ -69,18 +66,13 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
                 raise BaxterCtrlError('the controller never started tracking')
             log(f'bench --node: tracking at {rate_hz:g} Hz, measuring {duration_s:g} s')
             first = len(samples)
-            rss_start = _rss_mb(children[1].pid)
+            rss_start = _rss_mb(children[NODES.index('controller_node')].pid)
             time.sleep(duration_s)
             measured = samples[first:]
-            rss_end = _rss_mb(children[1].pid)
+            rss_end = _rss_mb(children[NODES.index('controller_node')].pid)
         finally:
-            for child in children:
-                child.send_signal(2)
-            for child in children:
-                try:
-                    child.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    child.kill()
+            for child in reversed(children):
+                stop_node(child)
             executor.shutdown()
             spinner.join(timeout=5)
             node.destroy_node()

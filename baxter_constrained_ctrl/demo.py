@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -22,6 +20,7 @@ import time
 import yaml
 
 from .errors import BaxterCtrlError
+from .nodes.processes import NODES, start_node, stop_node
 from .params import load_config, NODE_NAME, read_node_parameters
 from .resources import config_path
 
@@ -71,18 +70,16 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
         executor.add_node(recorder)
         spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()                    # the recorder keeps up on its own thread
-        children: list[subprocess.Popen] = []
+        children: list = []
         try:
-            for module in ('mock_baxter', 'controller_node'):
-                children.append(subprocess.Popen(
-                    [sys.executable, '-m', f'baxter_constrained_ctrl.nodes.{module}',
-                     '--ros-args', '--params-file', str(params)], env=env))
+            for name in NODES:
+                children.append(start_node(name, params, env))
             log(f'demo: mock_baxter and controller_node started (pids '
                 f'{", ".join(str(c.pid) for c in children)}); recording to {bag_path}')
             _wait_until_done(recorder, children, duration, log)
         finally:
             for child in reversed(children):
-                _stop(child)
+                stop_node(child)
             time.sleep(DRAIN_S)             # the controller's last zero command, in the bag
             executor.shutdown()
             spinner.join(timeout=5.0)
@@ -125,13 +122,3 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> None:
             log(f'demo: {last_report - started:5.1f} s, {recorder.writer.count} messages '
                 'recorded')
     raise BaxterCtrlError(f'the run did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s')
-
-
-def _stop(child: subprocess.Popen) -> None:
-    if child.poll() is None:
-        child.send_signal(2)            # SIGINT, as Ctrl-C
-        try:
-            child.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            child.kill()
-            child.wait()
