@@ -16,8 +16,8 @@ $(STAMP): setup.py setup.cfg package.xml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test,colcon]'
-	# compile the Numba kernels once into their cache (about 15 s), not in a test or a node
-	$(PY) -c 'from baxter_constrained_ctrl import build_constrained_arm, load_config, PAPER_THETA0; build_constrained_arm(load_config()).evaluate(PAPER_THETA0)'
+	# compile the Numba kernels once into their cache (about 30 s), not in a test or a node
+	$(PY) -c 'from baxter_constrained_ctrl import load_config; from baxter_constrained_ctrl.factory import build_constrained_arm, warm_up; c = load_config(); warm_up(c, build_constrained_arm(c))'
 	touch $(STAMP)
 
 test: $(STAMP)

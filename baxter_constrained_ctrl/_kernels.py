@@ -4,17 +4,25 @@ The dense algebra of `ConstrainedArm.evaluate` (paper's ``M``), compiled with Nu
 The same formulas as doc/gradients.md, for the undamped (s = 0) and the damped (s = 1)
 pseudo-inverse in one pass. Called with Pinocchio's LOCAL Jacobians of ``E`` and ``C`` and
 their kinematic Hessians laid out as ``D[i, 6 j + a] = dJ[a, j] / dtheta_i``. At 3 x 4
-sizes NumPy's per-call overhead (2-16 us a call here) is the whole cost; compiled, the
-pass takes a few microseconds. Compiled on first use and cached next to this file.
+sizes NumPy's per-call overhead (2-16 us a call here) is the whole cost, and so is LAPACK's
+(5 us an SVD): products are plain loops and the SVD a 3-row Jacobi, so the whole pass takes
+about 10 us. Also here: the closed-form command (eq. 8) and the limit scaling factor. Compiled
+on first use and cached next to this file (`factory.warm_up` does the first use).
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
 
 RANK_TOL_M2 = 1e-18
 """Squared smallest singular value of ``J_er`` [m^2] below which it counts as rank deficient."""
+JACOBI_TOL = 1e-15
+"""Rows whose cosine is below this count as orthogonal in `row_svd`."""
+JACOBI_MAX_SWEEPS = 30
+"""`row_svd` converges quadratically: 4 to 6 sweeps for 3 rows."""
 
 
 @numba.njit(cache=True)
@@ -31,72 +39,217 @@ def _weighted_hessian(D: np.ndarray, W: np.ndarray, cols: int) -> np.ndarray:
     return out
 
 
+@numba.njit(cache=True, inline='always')
+def _mm(A, B):
+    """Return ``A @ B`` by plain loops: at these sizes (3 x 7 at most) a BLAS call costs more."""
+    n, m = A.shape[0], B.shape[1]
+    out = np.zeros((n, m))
+    for i in range(n):
+        for p in range(A.shape[1]):
+            a = A[i, p]
+            for j in range(m):
+                out[i, j] += a * B[p, j]
+    return out
+
+
+@numba.njit(cache=True, inline='always')
+def _mv(A, x):
+    """Return ``A @ x`` by plain loops (see `_mm`)."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            out[i] += A[i, j] * x[j]
+    return out
+
+
 @numba.njit(cache=True)
-def paper_evaluation(J_E6, J_C6, D_E, D_C, H, H_null, K, R_E, R_C, mu2, k, singular_sigma,
-                     gradients):
+def row_svd(A):
     """
-    Evaluate the paper's constrained Jacobian, both indices and their gradients.
+    Return the singular values (descending) and left singular vectors of a 3-row ``A``.
 
-    Returns (ok, sigma, M, J_er, w (2,), sigma_er (3,), grad_w_M, grad (2, n), HJC_full,
-    J_p, normals_base).
+    One-sided Jacobi (Hestenes) on the rows: plane rotations ``Q^T`` make the rows of
+    ``X = Q^T A`` mutually orthogonal, then ``A = Q diag(|X_i|) V^T`` and ``U = Q``. Like
+    LAPACK's SVD it keeps the singular values accurate to rounding relative to each one
+    (not only to ``sigma_max``); for a 3 x 7 matrix it takes well under a microsecond,
+    where a LAPACK call costs 5 us of overhead. Checked against LAPACK in the tests.
+    """
+    X = A.copy()
+    rows, cols = X.shape
+    Q = np.eye(rows)
+    for _ in range(JACOBI_MAX_SWEEPS):
+        rotated = False
+        for i in range(rows - 1):
+            for j in range(i + 1, rows):
+                a = b = g = 0.0
+                for c in range(cols):
+                    a += X[i, c] * X[i, c]
+                    b += X[j, c] * X[j, c]
+                    g += X[i, c] * X[j, c]
+                if abs(g) <= JACOBI_TOL * math.sqrt(a * b):
+                    continue
+                rotated = True
+                zeta = (a - b) / (2.0 * g)
+                t = -math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                cs = 1.0 / math.sqrt(1.0 + t * t)
+                sn = cs * t
+                for c in range(cols):
+                    xi, xj = X[i, c], X[j, c]
+                    X[i, c], X[j, c] = cs * xi - sn * xj, sn * xi + cs * xj
+                for c in range(rows):
+                    qi, qj = Q[c, i], Q[c, j]
+                    Q[c, i], Q[c, j] = cs * qi - sn * qj, sn * qi + cs * qj
+        if not rotated:
+            break
+    norms = np.sqrt((X * X).sum(axis=1))
+    order = np.argsort(-norms)
+    return norms[order], np.ascontiguousarray(Q[:, order])
 
-    ``ok`` is False (and the rest zeros) where the smallest singular value of ``J_C`` is
-    below ``singular_sigma`` [m].
+
+@numba.njit(cache=True)
+def paper_evaluation(J_E6, J_C6, D_E, D_C, H, H_null, K, T_E, T_C, mu2, k, singular_sigma,
+                     gradients, out):
+    """
+    Evaluate the paper's constrained Jacobian, both indices and their gradients into ``out``.
+
+    ``T_E``, ``T_C``: the poses of ``E`` and ``C`` in ``B`` (4 x 4). ``out`` receives, flat
+    and in this order, (p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, J_er, [H J_C, 0],
+    sigma, sigma_er, (w_M, w_C, w_C^mu), grad_w_M, grad (2, n)): one buffer instead of 15 returned
+    arrays, which cost Numba ~1 us each to hand to Python. Returns False (with
+    ``sigma`` written) where the smallest singular value of ``J_C`` is below
+    ``singular_sigma`` [m]. The (damped) pseudo-inverse is
+    ``P = J_C^T (J_C J_C^T + mu^2 I)^-1``, with the inverse from `row_svd`.
     """
     n = J_E6.shape[1]
     r = H_null.shape[1]
+    R_E = np.ascontiguousarray(T_E[:3, :3])
+    p_E, p_C = T_E[:3, 3].copy(), T_C[:3, 3].copy()
     J_E = np.ascontiguousarray(J_E6[:3, :])
     J_C = np.ascontiguousarray(J_C6[:3, :k])
     J_E1 = np.ascontiguousarray(J_E[:, :k])
     J_E2 = np.ascontiguousarray(J_E[:, k:])
     cols_er = r + n - k
-    U, sigma, Vt = np.linalg.svd(J_C)
+    sigma, U = row_svd(J_C)
     HJC_full = np.zeros((H.shape[0], n))
-    HJC_full[:, :k] = H @ J_C                                    # [H J_C, 0]
-    J_p = R_E @ J_E                                              # tool Jacobian in B
-    normals_base = H @ np.ascontiguousarray(R_C.T)               # rows of H in B
+    HJC_full[:, :k] = _mm(H, J_C)                                # [H J_C, 0]
+    J_p = _mm(R_E, J_E)                                          # tool Jacobian in B
+    normals_base = _mm(H, T_C[:3, :3].T)                         # rows of H in B
     M = np.zeros((k, r))
     J_er = np.zeros((3, cols_er))
-    w = np.zeros(2)
+    w = np.zeros(3)                                             # w_M, w_C, w_C^mu
     sigma_er0 = np.zeros(3)
     grad_w_M = np.zeros(n)
     grad = np.zeros((2, n))
     if sigma[2] < singular_sigma:
-        return (False, sigma, M, J_er, w, sigma_er0, grad_w_M, grad, HJC_full, J_p,
-                normals_base)
-    Vr = np.ascontiguousarray(Vt[:3, :].T)                      # (k, 3)
-    J_C_pinv = (Vr / sigma) @ U.T
-    M = J_C_pinv @ H_null
-    w_M = sigma[0] * sigma[1] * sigma[2]
+        pack(out, (p_E, R_E.ravel(), p_C, normals_base.ravel(), J_C.ravel(), J_E.ravel(),
+                   J_p.ravel(), M.ravel(), J_er.ravel(), HJC_full.ravel(), sigma, sigma_er0,
+                   w, grad_w_M, grad.ravel()))
+        return False
+    J_Ct = np.ascontiguousarray(J_C.T)
+    J_C_pinv = _mm(J_Ct, _mm(U / (sigma * sigma), U.T))          # (k, 3)
+    M = _mm(J_C_pinv, H_null)
+    w_M = w[0] = sigma[0] * sigma[1] * sigma[2]
     for s in range(2):
-        s2 = sigma * sigma + (mu2 if s == 1 else 0.0)
-        B = (U / s2) @ U.T                                       # (J_C J_C^T + mu^2)^-1
-        P = (Vr * (sigma / s2)) @ U.T                            # (k, 3)
-        KPt = K @ np.ascontiguousarray(P.T)                      # (3, k)
-        G = P @ KPt                                              # (k, k)
-        Ms = P @ H_null                                          # (k, r)
+        B = _mm(U / (sigma * sigma + (mu2 if s == 1 else 0.0)), U.T)  # (J_C J_C^T + mu^2)^-1
+        P = _mm(J_Ct, B)                                         # (k, 3)
+        KPt = _mm(K, P.T)                                        # (3, k)
+        G = _mm(P, KPt)                                          # (k, k)
         Jer = np.zeros((3, cols_er))
-        Jer[:, :r] = J_E1 @ Ms
+        Jer[:, :r] = _mm(J_E1, _mm(P, H_null))
         Jer[:, r:] = J_E2
-        Ue, se, _ = np.linalg.svd(Jer)
+        se, Ue = row_svd(Jer)
         if s == 0:
             J_er = Jer
             sigma_er0 = se
         if se[2] * se[2] <= RANK_TOL_M2:
             continue                                             # rank lost: w = 0, grad 0
-        w[s] = se[0] * se[1] * se[2]
+        w[1 + s] = se[0] * se[1] * se[2]
         if not gradients:
             continue
-        A_inv = (Ue / (se * se)) @ Ue.T                          # (J_er J_er^T)^-1
+        A_inv = _mm(Ue / (se * se), Ue.T)                        # (J_er J_er^T)^-1
         JG = np.zeros((3, n))
-        JG[:, :k] = J_E1 @ G
+        JG[:, :k] = _mm(J_E1, G)
         JG[:, k:] = J_E2
-        Y = A_inv @ JG                                           # (3, n)
-        S = J_E1.T @ A_inv @ J_E1                                # (k, k)
-        BZ = B @ KPt @ S                                         # (3, k)
-        W = BZ @ P                                               # (3, 3)
-        Q = BZ - (W.T + W) @ J_C                                 # (3, k)
-        grad[s] = w[s] * (_weighted_hessian(D_E, Y, n) + _weighted_hessian(D_C, Q, k))
+        Y = _mm(A_inv, JG)                                       # (3, n)
+        S = _mm(_mm(J_E1.T, A_inv), J_E1)                        # (k, k)
+        BZ = _mm(_mm(B, KPt), S)                                 # (3, k)
+        W = _mm(BZ, P)                                           # (3, 3)
+        Q = BZ - _mm(W.T + W, J_C)                               # (3, k)
+        grad[s] = w[1 + s] * (_weighted_hessian(D_E, Y, n) + _weighted_hessian(D_C, Q, k))
     if gradients:
         grad_w_M = w_M * _weighted_hessian(D_C, np.ascontiguousarray(J_C_pinv.T), k)
-    return True, sigma, M, J_er, w, sigma_er0, grad_w_M, grad, HJC_full, J_p, normals_base
+    pack(out, (p_E, R_E.ravel(), p_C, normals_base.ravel(), J_C.ravel(), J_E.ravel(),
+               J_p.ravel(), M.ravel(), J_er.ravel(), HJC_full.ravel(), sigma, sigma_er0, w,
+               grad_w_M, grad.ravel()))
+    return True
+
+
+@numba.njit(cache=True)
+def pack(out, arrays):
+    """Copy the 1-D arrays of the tuple ``arrays`` one after the other into ``out``."""
+    offset = 0
+    for a in arrays:
+        out[offset:offset + a.size] = a
+        offset += a.size
+
+
+@numba.njit(cache=True)
+def closed_form_velocity(p_d, p_d_dot, p, R_E, J_er, M, kp):
+    r"""
+    Return paper eq. 8's joint velocities [rad/s], shape (n,), before any limit scaling.
+
+    ``u_c = R_E^T (K_p e + p_d')``, ``[u; theta_dot_2] = J_er^+ u_c``, ``theta_dot_1 = M u``
+    with ``J_er^+ = J_er^T (J_er J_er^T)^{-1}`` (full row rank, checked by the caller) from
+    `row_svd`.
+    """
+    k, r = M.shape
+    u_c = _mv(R_E.T, kp * (p_d - p) + p_d_dot)
+    sigma, U = row_svd(J_er)                     # J_er J_er^T = U diag(sigma^2) U^T
+    y = _mv(J_er.T, _mv(U, _mv(U.T, u_c) / (sigma * sigma)))
+    n = k + J_er.shape[1] - r
+    theta_dot = np.empty(n)
+    theta_dot[:k] = _mv(M, y[:r])
+    theta_dot[k:] = y[r:]
+    return theta_dot
+
+
+LIMITED_BY = ('', 'speed', 'angle', 'non-finite')
+"""What `limit_factor`'s code means."""
+
+
+@numba.njit(cache=True)
+def limit_factor(theta_dot, q, dt_s, speed_limit, lower, upper):
+    r"""
+    Return the largest ``f`` in [0, 1] with every joint in its limits, and which limit set it.
+
+    .. math:: |f \dot\theta_i| \le \dot\theta^{max}_i,\quad
+              \theta^-_i \le \theta_i + f \dot\theta_i T \le \theta^+_i
+
+    Returns ``(f, code)``, code an index into `LIMITED_BY`. A joint already outside its
+    range may only move back towards it (``f = 0`` otherwise); a non-finite command
+    gives ``(0, 3)``.
+    """
+    n = theta_dot.size
+    inside = True
+    for i in range(n):
+        if not np.isfinite(theta_dot[i]):
+            return 0.0, 3
+        reached = q[i] + theta_dot[i] * dt_s
+        if abs(theta_dot[i]) > speed_limit[i] or reached < lower[i] or reached > upper[i]:
+            inside = False
+    if inside:
+        return 1.0, 0
+    f_speed = 1.0
+    f_angle = np.inf
+    for i in range(n):
+        speed = abs(theta_dot[i])
+        if speed > speed_limit[i]:
+            f_speed = min(f_speed, speed_limit[i] / speed)
+        step = theta_dot[i] * dt_s
+        if step != 0.0:
+            room = upper[i] - q[i] if step > 0.0 else lower[i] - q[i]   # signed room left
+            f_angle = min(f_angle, room / step)
+    f_angle = 1.0 if f_angle == np.inf else max(f_angle, 0.0)
+    factor = min(f_speed, f_angle, 1.0)
+    if factor >= 1.0:
+        return 1.0, 0
+    return factor, (1 if f_speed <= f_angle else 2)

@@ -16,6 +16,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 from scipy.linalg import lapack
 
 from ._kernels import paper_evaluation, RANK_TOL_M2
@@ -102,6 +103,11 @@ class ConstrainedArm:
         self._point_id = arm.add_point(CONSTRAINT_POINT, constraint.point)
         self._K = constraint.H_null @ constraint.H_null.T      # Λ# Λ#^T = I - H^T H
         self._no_hessian = np.zeros((arm.n, 6 * arm.n))
+        self._mu2 = self.wc_damping_m ** 2
+        self._layout, self._size = _layout(constraint.m, constraint.k, arm.n,
+                                           constraint.H_null.shape[1]
+                                           if constrained_jacobian == 'paper'
+                                           else constraint.k - constraint.m)
 
     def _refuse_singular(self, q: np.ndarray, sigma: np.ndarray) -> None:
         raise SingularConfiguration(
@@ -125,7 +131,7 @@ class ConstrainedArm:
         full_rank = sigma_er[-1] ** 2 > RANK_TOL_M2
         w = float(np.prod(sigma_er)) if full_rank else 0.0
         if not gradients:
-            return sigma, N, J_er, np.array([w]), sigma_er, None, None
+            return sigma, N, J_er, w, sigma_er, None, None
         D_C = state.frame_hessian_matrix(CONSTRAINT_POINT)
         grad_w_M = float(np.prod(sigma)) * (D_C @ _pad_linear(J_C_pinv.T[None], n))[:, 0]
         grad = np.zeros(n)
@@ -138,7 +144,7 @@ class ConstrainedArm:
             Q = -(H.T @ HJC_pinv.T) @ S @ G
             D_E = state.frame_hessian_matrix(TOOL)
             grad = w * (D_E @ _pad_linear(Y[None], n) + D_C @ _pad_linear(Q[None], n))[:, 0]
-        return sigma, N, J_er, np.array([w]), sigma_er, grad_w_M, grad[None]
+        return sigma, N, J_er, w, sigma_er, grad_w_M, grad
 
     def evaluate(self, q: npt.ArrayLike, gradients: bool = True) -> Evaluation:
         """
@@ -149,50 +155,63 @@ class ConstrainedArm:
         """
         state = self.arm.compute(q, hessians=gradients)
         k, H, n = self.constraint.k, self.constraint.H, self.arm.n
-        data = state.data
-        J_E6, J_C6 = state.jacobian(TOOL, 'local'), state.jacobian(CONSTRAINT_POINT, 'local')
-        tool, point = data.oMf[self._tool_id], data.oMf[self._point_id]
-        R_E, R_C = tool.rotation, point.rotation
-        J_E, J_C = J_E6[:3], J_C6[:3, :k]
+        model, data = self.arm.model, state.data
+        J_E6 = pin.getFrameJacobian(model, data, self._tool_id, pin.LOCAL)
+        J_C6 = pin.getFrameJacobian(model, data, self._point_id, pin.LOCAL)
+        T_E, T_C = data.oMf[self._tool_id].homogeneous, data.oMf[self._point_id].homogeneous
+        out = np.empty(self._size)
         if self.constrained_jacobian == 'paper':
             D_E, D_C = self._no_hessian, self._no_hessian
             if gradients:
                 D_E = state.frame_hessian_matrix(TOOL)
                 D_C = state.frame_hessian_matrix(CONSTRAINT_POINT)
-            (ok, sigma, M, J_er, w, sigma_er0, grad_w_M, grad, constraint_jacobian, J_p,
-             normals_base) = paper_evaluation(
-                J_E6, J_C6, D_E, D_C, H, self.constraint.H_null, self._K, R_E, R_C,
-                self.wc_damping_m ** 2, k, SINGULAR_SIGMA_M, gradients)
-            if not ok:
-                self._refuse_singular(state.q, sigma)
+            ok = paper_evaluation(J_E6, J_C6, D_E, D_C, H, self.constraint.H_null, self._K,
+                                  T_E, T_C, self._mu2, k, SINGULAR_SIGMA_M, gradients, out)
         else:
+            J_C, J_E = J_C6[:3, :k], J_E6[:3]
             HJC = H @ J_C
-            sigma, M, J_er, w, sigma_er0, grad_w_M, grad = self._nullspace(
+            sigma, N, J_er, w, sigma_er, grad_w_M, grad = self._nullspace(
                 state, J_E, J_C, HJC, gradients)
             constraint_jacobian = np.zeros((H.shape[0], n))
             constraint_jacobian[:, :k] = HJC
-            J_p, normals_base = R_E @ J_E, H @ R_C.T
-        w_M = float(sigma[0] * sigma[1] * sigma[2])
-        grad_w_C = grad_w_Cd = None
-        if gradients:
-            grad_w_M = _ro(grad_w_M)
-            grad_w_C, grad_w_Cd = _ro(grad[0]), _ro(grad[-1])
-        else:
-            grad_w_M = None
+            R_E = T_E[:3, :3]
+            out[:] = np.concatenate([np.ravel(a) for a in (
+                T_E[:3, 3], R_E, T_C[:3, 3], H @ T_C[:3, :3].T, J_C, J_E, R_E @ J_E, N,
+                J_er, constraint_jacobian, sigma, sigma_er, (np.prod(sigma), w, w),
+                np.zeros(n) if grad_w_M is None else grad_w_M,
+                np.zeros((2, n)) if grad is None else (grad, grad))])
+            ok = True
+        # one read-only buffer: every field below is a view of it
+        out.setflags(write=False)
+        views = [out[part] if shape is None else out[part].reshape(shape)
+                 for part, shape in self._layout]
+        (p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, J_er, constraint_jacobian, sigma,
+         sigma_er, w, grad_w_M, grad) = views
+        if not ok:
+            self._refuse_singular(state.q, sigma)
         return Evaluation(
-            q=state.q,
-            tool_position_m=_ro(tool.translation.copy()),
-            tool_rotation=_ro(R_E.copy()),
-            constraint_position_m=_ro(point.translation.copy()),
-            constraint_normals_base=_ro(normals_base),
-            J_C=_ro(J_C), J_E=_ro(J_E), J_p=_ro(J_p),
-            M=_ro(M), J_er=_ro(J_er),
-            constraint_jacobian=_ro(constraint_jacobian),
-            w_M=w_M, w_C=float(w[0]), w_C_damped=float(w[-1]),
-            grad_w_M=grad_w_M, grad_w_C=grad_w_C, grad_w_C_damped=grad_w_Cd,
-            sigma_J_C=_ro(sigma),
-            sigma_J_er=_ro(sigma_er0),
-            constrained_jacobian=self.constrained_jacobian)
+            state.q, p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, J_er, constraint_jacobian,
+            float(w[0]), float(w[1]), float(w[2]),
+            grad_w_M if gradients else None, grad[0] if gradients else None,
+            grad[1] if gradients else None, sigma, sigma_er, self.constrained_jacobian)
+
+
+def _layout(m: int, k: int, n: int, r: int) -> tuple[list[tuple[slice, tuple]], int]:
+    """
+    Return the (slice, shape) of every array in an evaluation's flat buffer, and its size.
+
+    The order is `paper_evaluation`'s: p_E, R_E, p_C, normals_base (m, 3), J_C (3, k),
+    J_E, J_p (3, n), M (k, r), J_er (3, r + n - k), [H J_C, 0] (m, n), sigma, sigma_er,
+    (w_M, w_C, w_C^mu), grad_w_M (n,), grad (2, n). 1-D parts need no reshape (shape None).
+    """
+    shapes = [(3,), (3, 3), (3,), (m, 3), (3, k), (3, n), (3, n), (k, r), (3, r + n - k),
+              (m, n), (3,), (3,), (3,), (n,), (2, n)]
+    layout, offset = [], 0
+    for shape in shapes:
+        size = int(np.prod(shape))
+        layout.append((slice(offset, offset + size), shape if len(shape) > 1 else None))
+        offset += size
+    return layout, offset
 
 
 def _null_basis(B: np.ndarray) -> np.ndarray:
@@ -224,9 +243,3 @@ def _svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if info != 0:
         raise SingularConfiguration(f'SVD failed (LAPACK dgesdd info {info})')
     return U, sigma, Vt
-
-
-def _ro(array: np.ndarray) -> np.ndarray:
-    """Mark a freshly computed array read-only (no copy)."""
-    array.setflags(write=False)
-    return array

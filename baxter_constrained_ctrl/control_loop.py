@@ -19,7 +19,8 @@ import numpy as np
 from .constrained import Evaluation
 from .controllers.base import Controller, Status
 from .errors import BaxterCtrlError, SingularConfiguration
-from .factory import build_constrained_arm, build_controller, build_trajectory, gains_of
+from .factory import (build_constrained_arm, build_controller, build_trajectory, gains_of,
+                      warm_up)
 from .metrics import period_metrics
 from .params import ControllerConfig
 from .trajectory import Trajectory
@@ -84,15 +85,7 @@ class ControlLoop:
         self._controller = build_controller(self.config, self.system)
         if self._controller.name == 'sqp':
             raise BaxterCtrlError('controller sqp is an offline reference; use closed_form or qp')
-        self._warm_up()
-
-    def _warm_up(self) -> None:
-        """Evaluate once before the first period: compiled kernels load (or compile) now."""
-        for gradients in (True, False):
-            try:
-                self.system.evaluate(self.config.initial_joint_positions, gradients)
-            except SingularConfiguration:
-                pass
+        warm_up(self.config, self.system)
 
     # --- input -------------------------------------------------------------------------
     def on_joint_state(self, names: Sequence[str], positions: Sequence[float],

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from .constrained import ConstrainedArm
@@ -10,7 +9,7 @@ from .constraint import ChainConstraint
 from .controllers.base import Controller, Gains
 from .controllers.closed_form import ClosedFormController
 from .controllers.qp import QPController
-from .errors import InvalidParameter
+from .errors import InvalidParameter, SingularConfiguration
 from .kinematics import ArmModel, PointFrame
 from .params import ControllerConfig
 from .trajectory import Figure8, Hold, Trajectory, Waypoints
@@ -65,3 +64,23 @@ def build_trajectory(config: ControllerConfig, p0: np.ndarray) -> Trajectory:
     if not config.waypoints_file:
         raise InvalidParameter('trajectory is waypoints but waypoints_file is empty')
     return Waypoints.from_file(p0, config.waypoints_file, config.waypoints_interpolation)
+
+
+def warm_up(config: ControllerConfig, system: ConstrainedArm) -> None:
+    """
+    Run every compiled kernel once, with the argument types of a live run.
+
+    Numba compiles (or loads from its cache) each kernel for each set of argument types
+    on first use, 0.1 s to 15 s: this moves that before the first control period. It
+    evaluates at ``initial_joint_positions`` with and without gradients and computes one
+    command of each online controller there.
+    """
+    try:
+        evaluation = system.evaluate(config.initial_joint_positions)
+        system.evaluate(config.initial_joint_positions, False)
+    except SingularConfiguration:
+        return
+    for name in ('closed_form', 'qp'):
+        controller = build_controller(config, system, name)
+        controller.start(evaluation, Hold(evaluation.tool_position_m, 1.0))
+        controller.compute(evaluation, 0.0)

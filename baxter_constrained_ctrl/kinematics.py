@@ -82,6 +82,7 @@ class ArmModel:
         self.lower_limits_rad = _read_only(self.model.lowerPositionLimit)
         self.upper_limits_rad = _read_only(self.model.upperPositionLimit)
         self.speed_limits_rad_s = _read_only(self.model.velocityLimit)
+        self._n = int(self.model.nq)
         self._data = self.model.createData()
         self._generation = 0
         self._points: dict[str, int] = {}
@@ -89,7 +90,7 @@ class ArmModel:
     @property
     def n(self) -> int:
         """Return the number of joints (7)."""
-        return self.model.nq
+        return self._n
 
     def link_frame_id(self, link: str) -> int:
         """Return the Pinocchio frame id of a link (BODY frame) or raise `ModelError`."""
@@ -129,8 +130,8 @@ class ArmModel:
     def check_configuration(self, q: npt.ArrayLike) -> np.ndarray:
         """Return ``q`` as a read-only float array of shape (n,), or raise `InvalidInput`."""
         q = np.array(q, dtype=float)
-        if q.shape != (self.n,):
-            raise InvalidInput(f'joint configuration must have shape ({self.n},), '
+        if q.shape != (self._n,):
+            raise InvalidInput(f'joint configuration must have shape ({self._n},), '
                                f'got {q.shape}')
         if not math.isfinite(q.sum()):  # a NaN or an infinity anywhere makes the sum so
             raise InvalidInput(f'joint configuration has a non-finite value: {q.tolist()}')

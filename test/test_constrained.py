@@ -1,5 +1,6 @@
 """The constrained Jacobian, both indices and their gradients (FORMULATION.md section 3)."""
 
+from baxter_constrained_ctrl._kernels import row_svd
 from baxter_constrained_ctrl.constrained import ConstrainedArm
 from baxter_constrained_ctrl.constraint import ChainConstraint
 from baxter_constrained_ctrl.errors import InvalidConstraint, SingularConfiguration
@@ -97,6 +98,38 @@ def test_indices_at_theta0_match_the_formulation():
     assert ev.w_C_damped < ev.w_C                      # damping lowers 1/sigma_min growth
     assert make(damping=0.0).evaluate(THETA0).w_C_damped == pytest.approx(ev.w_C)
     assert ev.J_er.shape == (3, 5)
+
+
+@pytest.mark.parametrize('shape', [(3, 3), (3, 4), (3, 5), (3, 7), (2, 4), (1, 4)])
+def test_row_svd_matches_lapack(shape):
+    rng = np.random.default_rng(3)
+    for trial in range(300):
+        A = rng.normal(size=shape) * rng.uniform(1e-3, 1.0, size=(shape[0], 1))
+        if trial % 3 == 0 and shape[0] > 1:             # nearly dependent rows
+            A[-1] = 0.3 * A[0] + 1e-9 * rng.normal(size=shape[1])
+        sigma, U = row_svd(A)
+        reference = np.linalg.svd(A, compute_uv=False)
+        np.testing.assert_allclose(sigma, reference, rtol=1e-12, atol=1e-14 * reference[0])
+        np.testing.assert_allclose(U.T @ U, np.eye(shape[0]), atol=1e-14)
+        X = U.T @ A                                     # = diag(sigma) V^T
+        np.testing.assert_allclose(X @ X.T, np.diag(sigma ** 2), atol=1e-14 * sigma[0] ** 2)
+
+
+@pytest.mark.parametrize('mode', ['paper', 'nullspace'])
+def test_indices_match_lapack_and_do_not_depend_on_the_gradients_flag(mode):
+    system = make(mode=mode)
+    for q in well_conditioned(system, 100, seed=13):
+        full, light = system.evaluate(q), system.evaluate(q, False)
+        for field in ('tool_position_m', 'M', 'J_er', 'J_p', 'constraint_jacobian',
+                      'sigma_J_C', 'sigma_J_er'):
+            np.testing.assert_array_equal(getattr(full, field), getattr(light, field))
+        assert (full.w_M, full.w_C, full.w_C_damped) == (light.w_M, light.w_C,
+                                                         light.w_C_damped)
+        assert light.grad_w_M is None and light.grad_w_C is None
+        assert full.w_M == pytest.approx(np.prod(np.linalg.svd(full.J_C, compute_uv=False)),
+                                         rel=1e-12)
+        assert full.w_C == pytest.approx(np.prod(np.linalg.svd(full.J_er, compute_uv=False)),
+                                         rel=1e-12)
 
 
 def test_evaluation_is_read_only():

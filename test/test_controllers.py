@@ -7,7 +7,7 @@ from baxter_constrained_ctrl.factory import (
 from baxter_constrained_ctrl.params import load_config
 from baxter_constrained_ctrl.resources import config_path
 from baxter_constrained_ctrl.simulation import simulate
-from helpers import THETA0
+from helpers import central_difference, THETA0
 import numpy as np
 import pytest
 
@@ -90,6 +90,24 @@ def test_qp_commands_keep_the_constraint_to_rounding():
     assert np.abs(evaluation.constraint_velocity(command.theta_dot)).max() < 1e-12
 
 
+def test_closed_form_command_is_eq_8_with_the_pseudo_inverse():
+    system = build_constrained_arm(PAPER)
+    controller = build_controller(PAPER, system, 'closed_form')
+    start = system.evaluate(THETA0, False)
+    trajectory = build_trajectory(PAPER, start.tool_position_m)
+    controller.start(start, trajectory)
+    rng = np.random.default_rng(4)
+    for t in rng.uniform(0.0, 40.0, size=50):
+        ev = system.evaluate(THETA0 + rng.uniform(-0.1, 0.1, size=7), False)
+        p_d, p_d_dot = trajectory.sample(t)
+        u_c = ev.tool_rotation.T @ (PAPER.kp * (p_d - ev.tool_position_m) + p_d_dot)
+        y = np.linalg.pinv(ev.J_er) @ u_c
+        expected = np.concatenate((ev.M @ y[:2], y[2:]))
+        command = controller.raw_command(ev, t)
+        assert command.status is Status.SOLVED
+        np.testing.assert_allclose(command.theta_dot, expected, rtol=1e-10, atol=1e-13)
+
+
 def test_closed_form_halts_near_a_singularity():
     config = PAPER.with_values(singular_sigma_min=0.03)   # sigma_min(J_C) is 0.027 at theta(0)
     system, controller, evaluation = start(config, 'closed_form')
@@ -102,6 +120,23 @@ def test_sqp_reference_tracks_a_short_run():
     report = simulate(PAPER.with_values(duration=0.3, alpha=1.0), 'sqp')
     assert report.max_abs_error_mm <= 2.0
     assert report.speed_limit_violations == 0 and report.joint_limit_violations == 0
+    assert report.fallbacks <= 0.1 * report.steps      # SLSQP itself solves the periods
+
+
+def test_sqp_chain_jacobian_matches_central_differences():
+    system = build_constrained_arm(PAPER)
+    controller = build_controller(PAPER, system, 'sqp')
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = THETA0 + rng.uniform(-0.2, 0.2, size=7)
+        theta_dot = rng.uniform(-1.0, 1.0, size=7)
+
+        def chain(x):
+            return system.evaluate(q + x * PAPER.dt_s, False).constraint_velocity(x)
+        analytic = controller.chain_jacobian(system.evaluate(q + theta_dot * PAPER.dt_s),
+                                             theta_dot)
+        numeric = central_difference(chain, theta_dot)
+        np.testing.assert_allclose(analytic, numeric, atol=1e-7)
 
 
 def test_scaling_into_limits_keeps_direction_and_respects_every_limit():

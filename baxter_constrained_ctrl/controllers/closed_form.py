@@ -15,6 +15,7 @@ import numpy as np
 
 from .base import Command, Gains, Status
 from .limits import scale_into_limits
+from .._kernels import closed_form_velocity
 from ..constrained import Evaluation
 from ..trajectory import Trajectory
 
@@ -53,15 +54,9 @@ class ClosedFormController:
                            f'smallest singular value of J_C / J_er {smallest:.3g} m < '
                            f'{self.singular_sigma_min_m:g} m')
         p_d, p_d_dot = self.trajectory.sample(t)
-        error = p_d - evaluation.tool_position_m
-        u_c = evaluation.tool_rotation.T @ (self.gains.kp * error + p_d_dot)
-        J_er = evaluation.J_er
-        y = J_er.T @ np.linalg.solve(J_er @ J_er.T, u_c)           # J_er^+ u_c, full row rank
-        r = evaluation.M.shape[1]
-        k = evaluation.M.shape[0]
-        theta_dot = np.empty(evaluation.q.size)
-        theta_dot[:k] = evaluation.M @ y[:r]
-        theta_dot[k:] = y[r:]
+        theta_dot = closed_form_velocity(p_d, p_d_dot, evaluation.tool_position_m,
+                                         evaluation.tool_rotation, evaluation.J_er,
+                                         evaluation.M, float(self.gains.kp))
         return Command(theta_dot, Status.SOLVED)
 
     def compute(self, evaluation: Evaluation, t: float) -> Command:

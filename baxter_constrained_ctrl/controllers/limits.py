@@ -12,6 +12,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._kernels import limit_factor, LIMITED_BY
+
+NON_FINITE = LIMITED_BY.index('non-finite')
+
 
 class Scaled(NamedTuple):
     """The scaled command, the factor used, and which limit set it ('', 'speed', 'angle')."""
@@ -33,23 +37,12 @@ def scale_into_limits(theta_dot: np.ndarray, q: np.ndarray, dt_s: float,
               \theta^-_i \le \theta_i + f \dot\theta_i T \le \theta^+_i
 
     A joint already outside its angle range may only move back towards it; if the command
-    moves it further out, ``f = 0`` (halt). Non-finite commands give ``f = 0``.
+    moves it further out, ``f = 0`` (halt). Non-finite commands give ``f = 0``. The
+    arithmetic is `limit_factor`'s (compiled: a few microseconds instead of ~20).
     """
-    reached = q + theta_dot * dt_s
-    if (np.abs(theta_dot) <= speed_limit).all() and (reached >= lower).all() \
-            and (reached <= upper).all():
-        return Scaled(theta_dot, 1.0, '')        # the common case, decided in four ops
-    if not np.all(np.isfinite(theta_dot)):
-        return Scaled(np.zeros_like(theta_dot), 0.0, 'non-finite')
-    speed = np.abs(theta_dot)
-    over = speed > speed_limit
-    f_speed = float((speed_limit[over] / speed[over]).min()) if over.any() else 1.0
-    step = theta_dot * dt_s
-    moving = step != 0.0
-    room = np.where(step > 0, upper - q, lower - q)[moving]      # signed room left
-    f_angle = float(max((room / step[moving]).min(), 0.0)) if moving.any() else 1.0
-    factor = min(f_speed, f_angle, 1.0)
-    if factor >= 1.0:
+    factor, code = limit_factor(theta_dot, q, dt_s, speed_limit, lower, upper)
+    if code == 0:
         return Scaled(theta_dot, 1.0, '')
-    limited_by = 'speed' if f_speed <= f_angle else 'angle'
-    return Scaled(theta_dot * factor, factor, limited_by)
+    if code == NON_FINITE:
+        return Scaled(np.zeros_like(theta_dot), 0.0, LIMITED_BY[code])
+    return Scaled(theta_dot * factor, factor, LIMITED_BY[code])

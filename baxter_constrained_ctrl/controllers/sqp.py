@@ -21,7 +21,7 @@ from scipy.optimize import minimize
 
 from .base import Command, Gains, Status
 from .closed_form import ClosedFormController, limit
-from ..constrained import ConstrainedArm, Evaluation
+from ..constrained import CONSTRAINT_POINT, ConstrainedArm, Evaluation
 from ..errors import SingularConfiguration
 from ..trajectory import Trajectory
 
@@ -63,6 +63,23 @@ class SQPController:
             self.scale_M = max(evaluation.w_M, 1e-12)
             self.scale_C = max(evaluation.w_C_damped, 1e-12)
 
+    def chain_jacobian(self, moved: Evaluation, theta_dot: np.ndarray) -> np.ndarray:
+        r"""
+        Return the derivative of the chain constraint w.r.t. ``theta_dot``, shape (m, n).
+
+        .. math:: \frac{\partial}{\partial \dot\theta} H J_C(\theta') \dot\theta
+                  = [H J_C(\theta'), 0] + T\, H \frac{\partial J_C}{\partial \theta_i}
+                  (\theta')\, \dot\theta_{1..k}\ \text{(column } i)
+
+        with ``moved`` the evaluation at ``theta' = theta + theta_dot T``. Without the
+        second term SLSQP's line search failed in most periods.
+        """
+        k, H = self.system.constraint.k, self.system.constraint.H
+        state = self.system.arm.compute(moved.q, hessians=True)
+        dJ = state.frame_hessian(CONSTRAINT_POINT)[:3, :k, :]       # (3, k, n)
+        return moved.constraint_jacobian + self.dt_s * np.einsum(
+            'ma,aki,k->mi', H, dJ, np.asarray(theta_dot)[:k])
+
     def compute(self, evaluation: Evaluation, t: float) -> Command:
         """Solve the period's nonlinear problem with SLSQP (warm-started from the last one)."""
         if self.trajectory is None:
@@ -102,8 +119,8 @@ class SQPController:
             return at(x).constraint_velocity(x[:n])
 
         def chain_jac(x):
-            return np.hstack((at(x).constraint_jacobian, np.zeros((evaluation.constraint_jacobian
-                                                                   .shape[0], 3))))
+            J = self.chain_jacobian(at(x), x[:n])
+            return np.hstack((J, np.zeros((J.shape[0], 3))))
 
         lo = np.maximum((self.lower - q) / T, -self.speed_box)
         hi = np.minimum((self.upper - q) / T, self.speed_box)
