@@ -106,13 +106,38 @@ def row_svd(A):
 
 
 @numba.njit(cache=True)
+def null_basis(B):
+    """
+    Return an orthonormal basis of null(B), shape (k, k - m), for ``B`` (m, k) of rank m.
+
+    The last k - m columns of the complete QR factor of ``B^T`` (Householder).
+    """
+    m, k = B.shape
+    R = np.ascontiguousarray(B.T).copy()                        # (k, m)
+    Q = np.eye(k)
+    for j in range(m):
+        v = R[j:, j].copy()
+        v[0] += math.copysign(math.sqrt((v * v).sum()), v[0])
+        v_norm2 = (v * v).sum()
+        if v_norm2 == 0.0:
+            continue
+        for c in range(m):                                      # R <- (I - 2 v v^T / |v|^2) R
+            f = 2.0 * (v * R[j:, c]).sum() / v_norm2
+            R[j:, c] -= f * v
+        for r in range(k):                                      # Q <- Q (I - 2 v v^T / |v|^2)
+            f = 2.0 * (Q[r, j:] * v).sum() / v_norm2
+            Q[r, j:] -= f * v
+    return np.ascontiguousarray(Q[:, m:])
+
+
+@numba.njit(cache=True)
 def paper_evaluation(J_E6, J_C6, D_E, D_C, H, H_null, K, T_E, T_C, mu2, k, singular_sigma,
                      gradients, out):
     """
     Evaluate the paper's constrained Jacobian, both indices and their gradients into ``out``.
 
     ``T_E``, ``T_C``: the poses of ``E`` and ``C`` in ``B`` (4 x 4). ``out`` receives, flat
-    and in this order, (p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, J_er, [H J_C, 0],
+    and in this order, (p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, N, J_er, [H J_C, 0],
     sigma, sigma_er, (w_M, w_C, w_C^mu), grad_w_M, grad (2, n)): one buffer instead of 15 returned
     arrays, which cost Numba ~1 us each to hand to Python. Returns False (with
     ``sigma`` written) where the smallest singular value of ``J_C`` is below
@@ -125,41 +150,50 @@ def paper_evaluation(J_E6, J_C6, D_E, D_C, H, H_null, K, T_E, T_C, mu2, k, singu
     p_E, p_C = T_E[:3, 3].copy(), T_C[:3, 3].copy()
     J_E = np.ascontiguousarray(J_E6[:3, :])
     J_C = np.ascontiguousarray(J_C6[:3, :k])
-    J_E1 = np.ascontiguousarray(J_E[:, :k])
-    J_E2 = np.ascontiguousarray(J_E[:, k:])
-    cols_er = r + n - k
     sigma, U = row_svd(J_C)
     HJC_full = np.zeros((H.shape[0], n))
     HJC_full[:, :k] = _mm(H, J_C)                                # [H J_C, 0]
     J_p = _mm(R_E, J_E)                                          # tool Jacobian in B
     normals_base = _mm(H, T_C[:3, :3].T)                         # rows of H in B
-    M = np.zeros((k, r))
-    J_er = np.zeros((3, cols_er))
-    w = np.zeros(3)                                             # w_M, w_C, w_C^mu
-    sigma_er0 = np.zeros(3)
-    grad_w_M = np.zeros(n)
-    grad = np.zeros((2, n))
-    if sigma[2] < singular_sigma:
-        pack(out, (p_E, R_E.ravel(), p_C, normals_base.ravel(), J_C.ravel(), J_E.ravel(),
-                   J_p.ravel(), M.ravel(), J_er.ravel(), HJC_full.ravel(), sigma, sigma_er0,
-                   w, grad_w_M, grad.ravel()))
-        return False
+    ok = sigma[2] >= singular_sigma
+    if ok:
+        M, N, J_er, w, sigma_er, grad_w_M, grad = _indices(
+            J_E, J_C, sigma, U, HJC_full[:, :k], H_null, K, D_E, D_C, mu2, gradients)
+    else:                                                        # only sigma is of use
+        M, N = np.zeros((k, r)), np.zeros((k, k - H.shape[0]))
+        J_er, w, sigma_er = np.zeros((3, r + n - k)), np.zeros(3), np.zeros(3)
+        grad_w_M, grad = np.zeros(n), np.zeros((2, n))
+    pack(out, (p_E, R_E.ravel(), p_C, normals_base.ravel(), J_C.ravel(), J_E.ravel(),
+               J_p.ravel(), M.ravel(), N.ravel(), J_er.ravel(), HJC_full.ravel(), sigma,
+               sigma_er, w, grad_w_M, grad.ravel()))
+    return ok
+
+
+@numba.njit(cache=True)
+def _indices(J_E, J_C, sigma, U, HJC, H_null, K, D_E, D_C, mu2, gradients):
+    """Return M, N, J_er, (w_M, w_C, w_C^mu), sigma_er, grad_w_M, grad (2, n) of a regular J_C."""
+    k, n, r = J_C.shape[1], J_E.shape[1], H_null.shape[1]
+    J_E1 = np.ascontiguousarray(J_E[:, :k])
+    J_E2 = np.ascontiguousarray(J_E[:, k:])
     J_Ct = np.ascontiguousarray(J_C.T)
     J_C_pinv = _mm(J_Ct, _mm(U / (sigma * sigma), U.T))          # (k, 3)
     M = _mm(J_C_pinv, H_null)
-    w_M = w[0] = sigma[0] * sigma[1] * sigma[2]
+    N = null_basis(HJC)
+    w = np.zeros(3)                                              # w_M, w_C, w_C^mu
+    w[0] = sigma[0] * sigma[1] * sigma[2]
+    J_er, sigma_er = np.zeros((3, r + n - k)), np.zeros(3)
+    grad_w_M, grad = np.zeros(n), np.zeros((2, n))
     for s in range(2):
         B = _mm(U / (sigma * sigma + (mu2 if s == 1 else 0.0)), U.T)  # (J_C J_C^T + mu^2)^-1
         P = _mm(J_Ct, B)                                         # (k, 3)
         KPt = _mm(K, P.T)                                        # (3, k)
         G = _mm(P, KPt)                                          # (k, k)
-        Jer = np.zeros((3, cols_er))
+        Jer = np.zeros((3, r + n - k))
         Jer[:, :r] = _mm(J_E1, _mm(P, H_null))
         Jer[:, r:] = J_E2
         se, Ue = row_svd(Jer)
         if s == 0:
-            J_er = Jer
-            sigma_er0 = se
+            J_er, sigma_er = Jer, se
         if se[2] * se[2] <= RANK_TOL_M2:
             continue                                             # rank lost: w = 0, grad 0
         w[1 + s] = se[0] * se[1] * se[2]
@@ -176,11 +210,8 @@ def paper_evaluation(J_E6, J_C6, D_E, D_C, H, H_null, K, T_E, T_C, mu2, k, singu
         Q = BZ - _mm(W.T + W, J_C)                               # (3, k)
         grad[s] = w[1 + s] * (_weighted_hessian(D_E, Y, n) + _weighted_hessian(D_C, Q, k))
     if gradients:
-        grad_w_M = w_M * _weighted_hessian(D_C, np.ascontiguousarray(J_C_pinv.T), k)
-    pack(out, (p_E, R_E.ravel(), p_C, normals_base.ravel(), J_C.ravel(), J_E.ravel(),
-               J_p.ravel(), M.ravel(), J_er.ravel(), HJC_full.ravel(), sigma, sigma_er0, w,
-               grad_w_M, grad.ravel()))
-    return True
+        grad_w_M = w[0] * _weighted_hessian(D_C, np.ascontiguousarray(J_C_pinv.T), k)
+    return M, N, J_er, w, sigma_er, grad_w_M, grad
 
 
 @numba.njit(cache=True)

@@ -19,7 +19,7 @@ import numpy.typing as npt
 import pinocchio as pin
 from scipy.linalg import lapack
 
-from ._kernels import paper_evaluation, RANK_TOL_M2
+from ._kernels import null_basis, paper_evaluation, RANK_TOL_M2
 from .constraint import ChainConstraint
 from .errors import InvalidParameter, SingularConfiguration
 from .kinematics import ArmModel, PointFrame
@@ -48,6 +48,7 @@ class Evaluation(NamedTuple):
     J_E: np.ndarray                    # (3, 7) tool, frame E
     J_p: np.ndarray                    # (3, 7) tool, frame B
     M: np.ndarray                      # (k, r) maps u to joints 1..k, keeps H J_C M = 0
+    N: np.ndarray                      # (k, k - m) orthonormal basis of null(H J_C)
     J_er: np.ndarray                   # (3, r + n - k) paper eq. 7
     constraint_jacobian: np.ndarray    # (m, 7) [H J_C, 0]
     w_M: float                         # paper eq. 9 [m^3]
@@ -66,9 +67,7 @@ class Evaluation(NamedTuple):
 
     def null_basis(self) -> np.ndarray:
         """``N``: orthonormal basis of null(H J_C), shape (k, k - m) (``M`` in nullspace mode)."""
-        if self.constrained_jacobian == 'nullspace':
-            return self.M
-        return _null_basis(self.J_C_constraint)
+        return self.N
 
     @property
     def J_C_constraint(self) -> np.ndarray:
@@ -124,7 +123,7 @@ class ConstrainedArm:
         J_C_pinv = (Vt[:3].T / sigma) @ U.T
         HJC_pinv = np.linalg.pinv(HJC)
         G = np.eye(k) - HJC_pinv @ HJC                           # N N^T
-        N = _null_basis(HJC)
+        N = null_basis(np.ascontiguousarray(HJC))
         J_er = np.hstack((J_E1 @ N, J_E2))
         U_er, sigma_er, _ = _svd(J_er)
         # Where J_er has lost rank, w_C = 0 and its gradient is not defined (reported as 0).
@@ -176,7 +175,7 @@ class ConstrainedArm:
             constraint_jacobian[:, :k] = HJC
             R_E = T_E[:3, :3]
             out[:] = np.concatenate([np.ravel(a) for a in (
-                T_E[:3, 3], R_E, T_C[:3, 3], H @ T_C[:3, :3].T, J_C, J_E, R_E @ J_E, N,
+                T_E[:3, 3], R_E, T_C[:3, 3], H @ T_C[:3, :3].T, J_C, J_E, R_E @ J_E, N, N,
                 J_er, constraint_jacobian, sigma, sigma_er, (np.prod(sigma), w, w),
                 np.zeros(n) if grad_w_M is None else grad_w_M,
                 np.zeros((2, n)) if grad is None else (grad, grad))])
@@ -185,12 +184,12 @@ class ConstrainedArm:
         out.setflags(write=False)
         views = [out[part] if shape is None else out[part].reshape(shape)
                  for part, shape in self._layout]
-        (p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, J_er, constraint_jacobian, sigma,
+        (p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, N, J_er, constraint_jacobian, sigma,
          sigma_er, w, grad_w_M, grad) = views
         if not ok:
             self._refuse_singular(state.q, sigma)
         return Evaluation(
-            state.q, p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, J_er, constraint_jacobian,
+            state.q, p_E, R_E, p_C, normals_base, J_C, J_E, J_p, M, N, J_er, constraint_jacobian,
             float(w[0]), float(w[1]), float(w[2]),
             grad_w_M if gradients else None, grad[0] if gradients else None,
             grad[1] if gradients else None, sigma, sigma_er, self.constrained_jacobian)
@@ -201,10 +200,12 @@ def _layout(m: int, k: int, n: int, r: int) -> tuple[list[tuple[slice, tuple]], 
     Return the (slice, shape) of every array in an evaluation's flat buffer, and its size.
 
     The order is `paper_evaluation`'s: p_E, R_E, p_C, normals_base (m, 3), J_C (3, k),
-    J_E, J_p (3, n), M (k, r), J_er (3, r + n - k), [H J_C, 0] (m, n), sigma, sigma_er,
+    J_E, J_p (3, n), M (k, r), N (k, k - m), J_er (3, r + n - k), [H J_C, 0] (m, n), sigma,
+    sigma_er,
     (w_M, w_C, w_C^mu), grad_w_M (n,), grad (2, n). 1-D parts need no reshape (shape None).
     """
-    shapes = [(3,), (3, 3), (3,), (m, 3), (3, k), (3, n), (3, n), (k, r), (3, r + n - k),
+    shapes = [(3,), (3, 3), (3,), (m, 3), (3, k), (3, n), (3, n), (k, r), (k, k - m),
+              (3, r + n - k),
               (m, n), (3,), (3,), (3,), (n,), (2, n)]
     layout, offset = [], 0
     for shape in shapes:
@@ -212,12 +213,6 @@ def _layout(m: int, k: int, n: int, r: int) -> tuple[list[tuple[slice, tuple]], 
         layout.append((slice(offset, offset + size), shape if len(shape) > 1 else None))
         offset += size
     return layout, offset
-
-
-def _null_basis(B: np.ndarray) -> np.ndarray:
-    """Orthonormal basis of null(B), shape (cols, cols - rank), B of full row rank."""
-    _, _, Vt = _svd(B)
-    return Vt[B.shape[0]:].T
 
 
 def _pad_linear(X: np.ndarray, n: int) -> np.ndarray:

@@ -133,7 +133,7 @@ class ArmModel:
         if q.shape != (self._n,):
             raise InvalidInput(f'joint configuration must have shape ({self._n},), '
                                f'got {q.shape}')
-        if not math.isfinite(q.sum()):  # a NaN or an infinity anywhere makes the sum so
+        if not math.isfinite(sum(q.tolist())):  # a NaN or an inf makes the sum so (and fast)
             raise InvalidInput(f'joint configuration has a non-finite value: {q.tolist()}')
         q.setflags(write=False)
         return q

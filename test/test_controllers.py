@@ -71,6 +71,25 @@ def test_osqp_running_out_of_iterations_falls_back_to_the_saturated_closed_form(
     assert report.max_abs_error_mm <= 2.0          # the closed form still tracks
 
 
+def test_the_direct_osqp_path_gives_the_wrappers_results():
+    system = build_constrained_arm(PAPER)
+    direct, public = (build_controller(PAPER, system, 'qp') for _ in range(2))
+    public.solver._direct = None                  # what a release without _solver would do
+    assert direct.solver._direct is not None
+    q = THETA0.copy()
+    evaluation = system.evaluate(q)
+    trajectory = build_trajectory(PAPER, evaluation.tool_position_m)
+    for controller in (direct, public):
+        controller.start(evaluation, trajectory)
+    for i in range(100):
+        t = i * PAPER.dt_s
+        a, b = direct.compute(evaluation, t), public.compute(evaluation, t)
+        assert a.status is b.status is Status.SOLVED
+        np.testing.assert_array_equal(a.theta_dot, b.theta_dot)
+        q = q + a.theta_dot * PAPER.dt_s
+        evaluation = system.evaluate(q)
+
+
 def test_an_infeasible_qp_falls_back_and_is_counted():
     system, controller, _ = start(PAPER, 'qp')
     beyond = THETA0.copy()

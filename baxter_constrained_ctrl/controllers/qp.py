@@ -20,15 +20,14 @@ The problem is set up once; each period updates ``q``, ``l``, ``u`` and the valu
 from __future__ import annotations
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 
 from .base import Command, Gains, Status
 from .closed_form import ClosedFormController, limit
+from .osqp_solver import INFINITY, PeriodicQP
 from ..constrained import Evaluation
 from ..trajectory import Trajectory
 
-_INF = np.inf
 ANGLE_MARGIN_RAD = 1e-4
 """Distance [rad] inside the angle limits at which the QP's joint-angle bounds (19) sit."""
 
@@ -88,14 +87,14 @@ class QPController:
         self._A_dense[6 + n:, self.nz:] = np.eye(3)
         self._l = np.zeros(pattern.shape[0])
         self._u = np.zeros(pattern.shape[0])
-        self._l[3:6], self._u[0:3] = -_INF, _INF
-        self._u[6 + n:] = _INF
+        self._l[3:6], self._u[0:3] = -INFINITY, INFINITY
+        self._u[6 + n:] = INFINITY
         self._q = np.zeros(nx)
-        self.solver = osqp.OSQP()
-        self.solver.setup(P, self._q, sp.csc_matrix(self._A_dense * pattern + pattern * 1e-3),
-                          self._l, self._u, verbose=False, warm_starting=True, polishing=False,
-                          eps_abs=eps, eps_rel=eps, max_iter=max_iter, scaling=10,
-                          adaptive_rho=True, check_termination=10)
+        self.solver = PeriodicQP(
+            P, self._q, sp.csc_matrix(self._A_dense * pattern + pattern * 1e-3), self._l,
+            self._u, verbose=False, warm_starting=True, polishing=False, eps_abs=eps,
+            eps_rel=eps, max_iter=max_iter, scaling=10, adaptive_rho=True,
+            check_termination=10)
         self._pattern = pattern
 
     def start(self, evaluation: Evaluation, trajectory: Trajectory) -> None:
@@ -152,10 +151,9 @@ class QPController:
         self._l[0:3] = d - delta
         self._u[3:6] = d + delta
         self._l[6:6 + n], self._u[6:6 + n] = lo, hi
-        self.solver.update(q=self._q, l=self._l, u=self._u, Ax=A[self._A_index])
-        result = self.solver.solve(raise_error=False)
-        if result.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
-            return self._fallback(evaluation, t, f'OSQP: {result.info.status}')
+        result = self.solver.solve(self._q, self._l, self._u, A[self._A_index])
+        if not result.solved:
+            return self._fallback(evaluation, t, f'OSQP: {result.status}')
         z = result.x[:nz]
         theta_dot = np.empty(n)
         theta_dot[:k] = N @ z[:k - m]

@@ -21,7 +21,7 @@ from scipy.optimize import minimize
 
 from .base import Command, Gains, Status
 from .closed_form import ClosedFormController, limit
-from ..constrained import CONSTRAINT_POINT, ConstrainedArm, Evaluation
+from ..constrained import ConstrainedArm, CONSTRAINT_POINT, Evaluation
 from ..errors import SingularConfiguration
 from ..trajectory import Trajectory
 

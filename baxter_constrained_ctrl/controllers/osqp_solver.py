@@ -1,0 +1,64 @@
+"""
+One OSQP problem set up once and then updated and re-solved every period.
+
+`osqp.OSQP` (osqp 1.x) spends about 70 us of Python per period on top of a 30 us solve
+of our 13-variable problem: ``update`` clips ``l`` and ``u`` to ``OSQP_INFTY`` with a
+constant look-up each call, and ``solve`` copies every field of the solver's info into
+a new namespace. `PeriodicQP` keeps the wrapper for the set-up and drives the solver
+object the wrapper itself calls (its ``_solver`` attribute) for the per-period update
+and solve. Where a future osqp release lacks that attribute, it falls back to the
+wrapper's public calls, with the same results (tested).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import osqp
+
+INFINITY = osqp.constant('OSQP_INFTY')
+"""OSQP's infinity (1e30): bounds beyond it are clipped to it by OSQP itself."""
+
+
+class Solution(NamedTuple):
+    """What a period needs from a solve."""
+
+    solved: bool
+    status: str          # OSQP's status text, e.g. 'solved', 'maximum iterations reached'
+    x: np.ndarray
+
+
+class PeriodicQP:
+    """``min 1/2 x^T P x + q^T x  s.t.  l <= A x <= u``, fixed P and sparsity of A."""
+
+    def __init__(self, P, q, A, lower, upper, direct: bool = True, **settings) -> None:
+        self._wrapper = osqp.OSQP()
+        self._wrapper.setup(P, q, A, np.clip(lower, -INFINITY, INFINITY),
+                            np.clip(upper, -INFINITY, INFINITY), **settings)
+        self._direct = getattr(self._wrapper, '_solver', None) if direct else None
+
+    def warm_start(self, x: np.ndarray, y: np.ndarray) -> None:
+        """Start the next solve from primal ``x`` and dual ``y``."""
+        self._wrapper.warm_start(x=x, y=y)
+
+    def solve(self, q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+              A_x: np.ndarray) -> Solution:
+        """
+        Update ``q``, the bounds ``l``, ``u`` and the values of ``A`` (CSC order), then solve.
+
+        The bounds must lie within ±`INFINITY` (the caller keeps its infinite bounds
+        at ±`INFINITY`).
+        """
+        if self._direct is None:
+            self._wrapper.update(q=q, l=lower, u=upper, Ax=A_x)
+            result = self._wrapper.solve(raise_error=False)
+            return Solution(result.info.status_val == osqp.SolverStatus.OSQP_SOLVED,
+                            result.info.status, result.x)
+        solver = self._direct
+        solver.update_data_vec(q=q, l=lower, u=upper)
+        solver.update_data_mat(P_x=None, P_i=None, A_x=A_x, A_i=None)
+        solver.solve()
+        info = solver.info
+        return Solution(info.status_val == osqp.SolverStatus.OSQP_SOLVED, info.status,
+                        solver.solution.x)
