@@ -125,6 +125,7 @@ def summarize(samples: list[dict], rate_hz: float, duration_s: float) -> dict:
         'period_start_to_publish': stats(latency),
         'joint_state_age': stats(age),
         'step_time': stats(column('step_time_ms')),
+        'period_busy': stats(column('previous_period_busy_ms')),
     }
 
 
@@ -153,4 +154,5 @@ def format_node_bench(r: dict) -> str:
         line('period start -> publish', r['period_start_to_publish']),
         line('joint state age', r['joint_state_age']),
         line('step (evaluation + QP)', r['step_time']),
+        line('period busy (all of it)', r['period_busy']),
     ])

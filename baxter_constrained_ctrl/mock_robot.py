@@ -38,6 +38,7 @@ class MockArm:
     clamped_speed: int = field(default=0, init=False)
     timeouts: int = field(default=0, init=False)
     angle_clamps: int = field(default=0, init=False)   # integrations stopped at a limit
+    clock_s: float | None = field(default=None, init=False)  # time integrated up to
 
     def __post_init__(self) -> None:
         self.q = self.arm.check_configuration(self.q).copy()
@@ -55,6 +56,22 @@ class MockArm:
             self.clamped_speed += 1
         self.velocity = np.clip(theta_dot, -limit, limit)
         self._last_command_s = now_s
+
+    def advance(self, now_s: float, step_s: float) -> None:
+        """
+        Integrate in whole steps of ``step_s`` [s] up to ``now_s`` (the first call starts).
+
+        The same fixed-step integration a timer at ``1 / step_s`` would run, computed
+        when a command arrives or a state is published instead of on a timer of its own:
+        a command takes effect at the next step boundary, as it would with the timer.
+        """
+        if self.clock_s is None or now_s < self.clock_s:
+            self.clock_s = now_s
+            return
+        steps = int((now_s - self.clock_s) / step_s)
+        for _ in range(steps):
+            self.clock_s += step_s
+            self.integrate(self.clock_s, step_s)
 
     def integrate(self, now_s: float, dt_s: float) -> None:
         """Advance by ``dt_s`` [s]; stop the arm if the last command is too old."""

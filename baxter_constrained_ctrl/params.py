@@ -105,6 +105,9 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('command_type', 'float64_array', 'float64_array (std_msgs/Float64MultiArray) | '
        'joint_state (sensor_msgs/JointState, names + velocities)',
        choices=('float64_array', 'joint_state')),
+    _S('executor', 'events', "events (rclpy's C++ EventsExecutor, experimental in Jazzy: "
+       'needed for 500 Hz here) | single_threaded (the stable Python executor)',
+       choices=('events', 'single_threaded')),
     _S('joint_state_timeout', 0.1, 'joint states older than this are stale: zero command [s]',
        lo=0.0, hi=10.0, positive=True),
     _S('autostart', True, 'start tracking as soon as the first valid joint state arrives'),

@@ -34,6 +34,7 @@ controller_node:
     joint_state_topic: /robot/joint_states
     command_topic: /right_arm_velocity_controller/commands
     command_type: float64_array     # float64_array | joint_state
+    executor: events                # events | single_threaded (see README, timing)
     joint_state_timeout: 0.1
     autostart: true
     delay_compensation: true

@@ -12,6 +12,7 @@ config/controller.yaml``. Topics: ``joint_state_topic`` (sensor_msgs/JointState)
 
 from __future__ import annotations
 
+from array import array
 import math
 import sys
 import time
@@ -21,6 +22,8 @@ from geometry_msgs.msg import PointStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
@@ -28,7 +31,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from .ros_common import declare_all, now_s, run_node, stamp_ns
+from .periodic import spin_periodic
+from .ros_common import declare_all, now_s, run_node, stamp_ns, STOP_REQUESTED
 from ..control_loop import ControlLoop, LoopOutput
 from ..errors import BaxterCtrlError
 from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
@@ -48,7 +52,13 @@ class StartupError(Exception):
 class ControllerNode(Node):
     """Thin shell around `ControlLoop`: parameters, topics, services, timer."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, own_timer: bool = True, **kwargs) -> None:
+        """
+        Declare the parameters, build the loop, and create topics and services.
+
+        With ``own_timer`` (the default, for any executor) an rclpy timer runs the
+        periods; `main` passes False and runs them with `spin_periodic` instead.
+        """
         super().__init__(NODE_NAME, **kwargs)
         try:
             values = declare_all(self, CONTROLLER_PARAMETERS)
@@ -69,12 +79,17 @@ class ControllerNode(Node):
                                  qos_profile_sensor_data)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/stop', self._on_stop)
-        self._period_s = 1.0 / config.rate_hz
+        self.period_s = 1.0 / config.rate_hz
         self._timer_origin = time.monotonic()
         self._periods = 0
-        self.skipped_periods = 0           # periods the timer never fired for
-        self.timer = self.create_timer(self._period_s, self._on_timer)
+        self.skipped_periods = 0           # periods that never started (overrun)
+        if own_timer:
+            self.timer = self.create_timer(self.period_s, self._on_timer)
         self._last_diagnostic = (None, -1.0)
+        self._desired_msg, self._actual_msg = PointStamped(), PointStamped()
+        self._desired_msg.header.frame_id = self._actual_msg.header.frame_id = BASE_FRAME
+        self._metrics_msg, self._metrics_names = JointState(), ()
+        self.busy_s = 0.0                  # how long the last period took, publishing included
         self.get_logger().info(
             f'{config.controller} controller at {config.rate_hz:g} Hz on '
             f'{config.joint_state_topic} -> {config.command_topic}')
@@ -91,11 +106,15 @@ class ControllerNode(Node):
         called = time.monotonic()
         # rclpy timers fire on multiples of the period from their start: the period this
         # call belongs to started at `scheduled`; a late start shows as the difference
-        periods = max(math.floor((called - self._timer_origin) / self._period_s),
+        periods = max(math.floor((called - self._timer_origin) / self.period_s),
                       self._periods + 1)
-        self.skipped_periods += max(periods - self._periods - 1, 0)
+        skipped = max(periods - self._periods - 1, 0)
         self._periods = periods
-        scheduled = self._timer_origin + periods * self._period_s
+        self.run_period(self._timer_origin + periods * self.period_s, called, skipped)
+
+    def run_period(self, scheduled: float, called: float, skipped: int = 0) -> None:
+        """Run the period that was due at ``scheduled`` and began at ``called`` (monotonic s)."""
+        self.skipped_periods += skipped
         output = self.loop.step(called)
         self.publish_command(output.theta_dot)
         published = time.monotonic()
@@ -104,16 +123,17 @@ class ControllerNode(Node):
             output.metrics['period_lateness_ms'] = (called - scheduled) * 1e3
             output.metrics['publish_latency_ms'] = (published - scheduled) * 1e3
             output.metrics['skipped_periods'] = float(self.skipped_periods)
+            output.metrics['previous_period_busy_ms'] = self.busy_s * 1e3
             # desired: at the control time; actual and metrics: at the joint state they
             # were computed from, so an analysis can pair them with it exactly
             measured = Time(nanoseconds=output.input_stamp_ns).to_msg()
-            self._publish_point(self.desired_pub, output.desired_position_m, stamp)
-            self._publish_point(self.actual_pub, output.tool_position_m, measured)
-            metrics = JointState(name=list(output.metrics),
-                                 position=[float(v) for v in output.metrics.values()])
-            metrics.header.stamp = measured
-            self.metrics_pub.publish(metrics)
+            self._publish_point(self.desired_pub, self._desired_msg, output.desired_position_m,
+                                stamp)
+            self._publish_point(self.actual_pub, self._actual_msg, output.tool_position_m,
+                                measured)
+            self._publish_metrics(output.metrics, measured)
         self._publish_diagnostics(output)
+        self.busy_s = time.monotonic() - called
 
     def _on_start(self, request, response):
         why = self.loop.start(time.monotonic())
@@ -153,7 +173,7 @@ class ControllerNode(Node):
     # --- messages ------------------------------------------------------------------------
     def publish_command(self, theta_dot: np.ndarray) -> None:
         """Publish joint velocities [rad/s] in the ``joints`` order."""
-        velocities = [float(v) for v in theta_dot]
+        velocities = array('d', np.asarray(theta_dot, dtype=float).tobytes())
         if self.loop.config.command_type == 'joint_state':
             msg = JointState(name=list(self.loop.joints), velocity=velocities)
             msg.header.stamp = self.get_clock().now().to_msg()
@@ -161,12 +181,23 @@ class ControllerNode(Node):
             msg = Float64MultiArray(data=velocities)
         self.command_pub.publish(msg)
 
-    def _publish_point(self, publisher, position, stamp) -> None:
-        msg = PointStamped()
+    # The period's messages are built once and refilled: a message's constructor and its
+    # per-element type checks of Python lists cost more than the publication itself;
+    # array('d') fields are taken as they are.
+    @staticmethod
+    def _publish_point(publisher, msg: PointStamped, position, stamp) -> None:
         msg.header.stamp = stamp
-        msg.header.frame_id = BASE_FRAME
-        msg.point.x, msg.point.y, msg.point.z = (float(v) for v in position)
+        msg.point.x, msg.point.y, msg.point.z = position.tolist()
         publisher.publish(msg)
+
+    def _publish_metrics(self, metrics: dict, stamp) -> None:
+        names = tuple(metrics)
+        if names != self._metrics_names:       # the set of metrics changes rarely
+            self._metrics_names = names
+            self._metrics_msg.name = list(names)
+        self._metrics_msg.position = array('d', metrics.values())
+        self._metrics_msg.header.stamp = stamp
+        self.metrics_pub.publish(self._metrics_msg)
 
     def _publish_diagnostics(self, output: LoopOutput) -> None:
         names = tuple(f.name for f in output.faults)
@@ -193,11 +224,28 @@ class ControllerNode(Node):
         self.diagnostics_pub.publish(msg)
 
 
+def spin(node: ControllerNode) -> None:
+    """Run the node's periods with `spin_periodic`, its callbacks in between."""
+    if node.loop.config.executor == 'events':
+        executor = EventsExecutor(context=node.context)
+    else:
+        executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        spin_periodic(executor, node.period_s, node.run_period,
+                      lambda: node.context.ok() and not STOP_REQUESTED.is_set())
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the node until Ctrl-C or SIGTERM; publish zero velocities once before exiting."""
     return run_node('controller_node', __doc__.strip().split('\n\n')[0],
-                    CONTROLLER_PARAMETERS, ControllerNode, (StartupError,),
-                    lambda node: node.publish_command(np.zeros(len(node.loop.joints))), argv)
+                    CONTROLLER_PARAMETERS, lambda: ControllerNode(own_timer=False),
+                    (StartupError,),
+                    lambda node: node.publish_command(np.zeros(len(node.loop.joints))), argv,
+                    spin=spin, interrupt_raises=False)
 
 
 if __name__ == '__main__':

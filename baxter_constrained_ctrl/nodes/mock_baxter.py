@@ -2,10 +2,12 @@
 mock_baxter: a stand-in for Baxter that integrates right-arm velocity commands.
 
 Publishes ``/robot/joint_states`` for all of Baxter's joints at ``publish_rate_hz``,
-integrates the commands (Float64MultiArray or JointState) at ``integration_rate_hz``
-with the speed and angle limits clamped, and stops the arm when no command has arrived
-for ``command_timeout`` s. Optional faults for tests: dropped messages, added latency,
-position noise. The integration itself is `MockArm`'s.
+integrates the commands (Float64MultiArray or JointState) in fixed steps of
+``1 / integration_rate_hz`` with the speed and angle limits clamped (`MockArm.advance`,
+run when a command arrives and before each state is published, not on a timer of its
+own), and stops the arm when no command has arrived for ``command_timeout`` s. Optional
+faults for tests: dropped messages, added latency, position noise. The integration
+itself is `MockArm`'s.
 """
 
 from __future__ import annotations
@@ -64,8 +66,8 @@ class MockBaxter(Node):
             self.create_subscription(JointState, p['command_topic'], self._on_joint_command, 10)
         else:
             self.create_subscription(Float64MultiArray, p['command_topic'], self._on_command, 10)
-        self._last_integration = time.monotonic()
-        self.create_timer(1.0 / p['integration_rate_hz'], self._integrate)
+        self._step_s = 1.0 / p['integration_rate_hz']
+        self.arm.advance(time.monotonic(), self._step_s)
         self.create_timer(1.0 / p['publish_rate_hz'], self._publish)
         self.get_logger().info(f'mock Baxter at {np.round(self.arm.q, 4).tolist()}')
 
@@ -80,18 +82,16 @@ class MockBaxter(Node):
                                    'with a velocity', throttle_duration_sec=1.0)
 
     def _command(self, values) -> None:
+        now = time.monotonic()
+        self.arm.advance(now, self._step_s)          # the old command up to now
         try:
-            self.arm.command(np.asarray(values, dtype=float), time.monotonic())
+            self.arm.command(np.asarray(values, dtype=float), now)
         except BaxterCtrlError as exc:
             self.get_logger().warn(f'command refused: {exc}', throttle_duration_sec=1.0)
 
-    def _integrate(self) -> None:
-        now = time.monotonic()
-        self.arm.integrate(now, now - self._last_integration)
-        self._last_integration = now
-
     def _publish(self) -> None:
         now = time.monotonic()
+        self.arm.advance(now, self._step_s)
         if self.rng.random() >= self.params['drop_probability']:
             self.pending.append((now + self.params['latency'], self._state_message()))
         while self.pending and self.pending[0][0] <= now:

@@ -9,8 +9,10 @@ command can still be published.
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 import sys
+import threading
 from typing import Any, Callable, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -70,12 +72,24 @@ def wants_help(argv: list[str] | None) -> bool:
     return bool(args.help)
 
 
-def init_without_signal_handlers(argv: list[str] | None) -> None:
-    """Initialise rclpy and make SIGINT and SIGTERM raise KeyboardInterrupt in spin()."""
+STOP_REQUESTED = threading.Event()
+"""Set by SIGINT or SIGTERM in a node started by `run_node`."""
+
+
+def init_without_signal_handlers(argv: list[str] | None, interrupt_raises: bool = True) -> None:
+    """
+    Initialise rclpy; SIGINT and SIGTERM set `STOP_REQUESTED`.
+
+    With ``interrupt_raises`` they also raise KeyboardInterrupt, which ends ``rclpy.spin``;
+    a node that runs its own loop polls `STOP_REQUESTED` instead, so that the exception
+    never has to cross rclpy's C++ executor.
+    """
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
 
     def interrupt(signum, frame):
-        raise KeyboardInterrupt(signal.Signals(signum).name)
+        STOP_REQUESTED.set()
+        if interrupt_raises:
+            raise KeyboardInterrupt(signal.Signals(signum).name)
 
     signal.signal(signal.SIGINT, interrupt)
     signal.signal(signal.SIGTERM, interrupt)
@@ -94,26 +108,34 @@ def stamp_ns(stamp) -> int:
 def run_node(prog: str, summary: str, specs: Iterable[ParameterSpec],
              make_node: Callable[[], Node], startup_errors: tuple,
              before_exit: Callable[[Node], None] | None = None,
-             argv: list[str] | None = None) -> int:
+             argv: list[str] | None = None,
+             spin: Callable[[Node], None] = rclpy.spin, interrupt_raises: bool = True) -> int:
     """
     Run a node as ``main()`` does: --help, start-up refusal, spin, clean exit.
 
     Returns the exit status: 0, or 2 when the node refuses to start (``startup_errors``),
     with the reason on stderr. ``before_exit`` runs while the context is still valid (the
-    controller publishes its last zero command there).
+    controller publishes its last zero command there). ``spin`` runs the node
+    (``rclpy.spin`` unless the node keeps its own time; such a ``spin`` returns once
+    `STOP_REQUESTED` is set, and is run with ``interrupt_raises=False``).
     """
     if wants_help(argv):
         print_help(prog, summary, specs)
         return 0
-    init_without_signal_handlers(argv)
+    init_without_signal_handlers(argv, interrupt_raises)
     try:
         node = make_node()
     except startup_errors as exc:
         print(f'{prog}: refusing to start: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    # Everything built so far (modules, model, compiled kernels) lives as long as the
+    # process: keep the garbage collector from re-scanning it, which took tens of ms in
+    # a full collection and stalled a period now and then.
+    gc.collect()
+    gc.freeze()
     try:
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
