@@ -20,6 +20,9 @@ import yaml
 from .errors import InvalidParameter
 from .kinematics import ARM_JOINTS
 
+EXECUTORS = ('events', 'single_threaded')
+"""The nodes' rclpy executors (parameter ``executor``)."""
+
 NODE_NAME = 'controller_node'
 
 
@@ -107,7 +110,7 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        choices=('float64_array', 'joint_state')),
     _S('executor', 'events', "events (rclpy's C++ EventsExecutor, experimental in Jazzy: "
        'needed for 500 Hz here) | single_threaded (the stable Python executor)',
-       choices=('events', 'single_threaded')),
+       choices=EXECUTORS),
     _S('joint_state_timeout', 0.1, 'joint states older than this are stale: zero command [s]',
        lo=0.0, hi=10.0, positive=True),
     _S('autostart', True, 'start tracking as soon as the first valid joint state arrives'),

@@ -44,5 +44,6 @@ mock_baxter:
     publish_rate_hz: 100.0
     integration_rate_hz: 1000.0
     command_timeout: 0.2
+    executor: events
     initial_joint_positions: [0.0, -0.5235987755982988, 1.5707963267948966, 0.7853981633974483,
                               -1.0471975511965976, 0.7853981633974483, 0.0]

@@ -22,8 +22,6 @@ from geometry_msgs.msg import PointStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
@@ -32,7 +30,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from .periodic import spin_periodic
-from .ros_common import declare_all, now_s, run_node, stamp_ns, STOP_REQUESTED
+from .ros_common import (declare_all, make_executor, now_s, run_node, stamp_ns,
+                         STOP_REQUESTED)
 from ..control_loop import ControlLoop, LoopOutput
 from ..errors import BaxterCtrlError
 from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
@@ -226,11 +225,7 @@ class ControllerNode(Node):
 
 def spin(node: ControllerNode) -> None:
     """Run the node's periods with `spin_periodic`, its callbacks in between."""
-    if node.loop.config.executor == 'events':
-        executor = EventsExecutor(context=node.context)
-    else:
-        executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
+    executor = make_executor(node.loop.config.executor, node)
     try:
         spin_periodic(executor, node.period_s, node.run_period,
                       lambda: node.context.ok() and not STOP_REQUESTED.is_set())

@@ -22,11 +22,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from .ros_common import declare_all, run_node
+from .ros_common import declare_all, run_node, spin_until_stopped
 from ..errors import BaxterCtrlError
 from ..kinematics import ARM_JOINTS, ArmModel
 from ..mock_robot import BAXTER_JOINTS, MockArm
-from ..params import PAPER_THETA0, ParameterSpec
+from ..params import EXECUTORS, PAPER_THETA0, ParameterSpec
 
 _S = ParameterSpec
 MOCK_PARAMETERS = (
@@ -46,6 +46,8 @@ MOCK_PARAMETERS = (
     _S('position_noise', 0.0, 'fault injection: std of noise added to positions [rad]',
        lo=0.0, hi=1.0),
     _S('seed', 0, 'random seed of the fault injection', lo=0, hi=2 ** 31 - 1),
+    _S('executor', 'events', "events (rclpy's C++ EventsExecutor, experimental in Jazzy) | "
+       'single_threaded (the stable Python executor)', choices=EXECUTORS),
 )
 
 
@@ -114,7 +116,9 @@ class MockBaxter(Node):
 def main(argv: list[str] | None = None) -> int:
     """Run the mock until Ctrl-C or SIGTERM."""
     return run_node('mock_baxter', __doc__.strip().split('\n\n')[0], MOCK_PARAMETERS,
-                    MockBaxter, (Exception,), argv=argv)
+                    MockBaxter, (Exception,), argv=argv,
+                    spin=lambda node: spin_until_stopped(node, node.params['executor']),
+                    interrupt_raises=False)
 
 
 if __name__ == '__main__':

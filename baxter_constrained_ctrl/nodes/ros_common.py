@@ -17,7 +17,8 @@ from typing import Any, Callable, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
@@ -93,6 +94,27 @@ def init_without_signal_handlers(argv: list[str] | None, interrupt_raises: bool 
 
     signal.signal(signal.SIGINT, interrupt)
     signal.signal(signal.SIGTERM, interrupt)
+
+
+def make_executor(name: str, node: Node) -> Executor:
+    """Return an executor of kind ``name`` (one of `params.EXECUTORS`) with ``node`` added."""
+    if name == 'events':
+        executor = EventsExecutor(context=node.context)
+    else:
+        executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    return executor
+
+
+def spin_until_stopped(node: Node, executor_name: str) -> None:
+    """Serve ``node``'s callbacks until `STOP_REQUESTED` is set or the context ends."""
+    executor = make_executor(executor_name, node)
+    try:
+        while node.context.ok() and not STOP_REQUESTED.is_set():
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
 
 
 def now_s(node: Node) -> float:
