@@ -243,6 +243,49 @@ def closed_form_velocity(p_d, p_d_dot, p, R_E, J_er, M, kp):
     return theta_dot
 
 
+@numba.njit(cache=True)
+def qp_period(J_p, N, g, q, lower, upper, speed_box, T, d, delta, A, A_rows, A_cols,
+              q_vec, l_vec, u_vec):
+    r"""
+    Fill one period's QP (controllers/qp.py) in place; return (the values of A, feasible).
+
+    ``A[0:3] = A[3:6] = J_p T Z`` (17), ``A[6:6 + k, :k - m] = N`` (the joint box on
+    ``Z z``), ``q_vec = -T Z^T g``, in ``l_vec`` / ``u_vec`` the error bounds ``d -+ delta``
+    and the box
+    ``max((theta^- - theta)/T, -v) <= Z z <= min((theta^+ - theta)/T, v)`` (19, 20), with
+    ``lower`` / ``upper`` already moved inside the limits by the caller's margin. Returns
+    A's values in CSC order (``A[A_rows, A_cols]``) and False where a joint's box is empty.
+    """
+    n, k, c = q.size, N.shape[0], N.shape[1]                     # c = k - m
+    feasible = True
+    for i in range(n):
+        lo = max((lower[i] - q[i]) / T, -speed_box[i])
+        hi = min((upper[i] - q[i]) / T, speed_box[i])
+        feasible = feasible and lo <= hi
+        l_vec[6 + i], u_vec[6 + i] = lo, hi
+    for a in range(3):
+        for j in range(c):
+            acc = 0.0
+            for i in range(k):
+                acc += J_p[a, i] * N[i, j]
+            A[a, j] = A[3 + a, j] = acc * T
+        for j in range(n - k):
+            A[a, c + j] = A[3 + a, c + j] = J_p[a, k + j] * T
+        l_vec[a], u_vec[3 + a] = d[a] - delta, d[a] + delta
+    for j in range(c):
+        acc = 0.0
+        for i in range(k):
+            A[6 + i, j] = N[i, j]
+            acc += N[i, j] * g[i]
+        q_vec[j] = -T * acc
+    for j in range(n - k):
+        q_vec[c + j] = -T * g[k + j]
+    values = np.empty(A_rows.size)
+    for i in range(A_rows.size):
+        values[i] = A[A_rows[i], A_cols[i]]
+    return values, feasible
+
+
 LIMITED_BY = ('', 'speed', 'angle', 'non-finite')
 """What `limit_factor`'s code means."""
 

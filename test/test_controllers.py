@@ -2,6 +2,7 @@
 
 from baxter_constrained_ctrl.controllers.base import Status
 from baxter_constrained_ctrl.controllers.limits import scale_into_limits
+from baxter_constrained_ctrl.controllers.osqp_solver import Solution
 from baxter_constrained_ctrl.factory import (
     build_constrained_arm, build_controller, build_trajectory)
 from baxter_constrained_ctrl.params import load_config
@@ -88,6 +89,25 @@ def test_the_direct_osqp_path_gives_the_wrappers_results():
         np.testing.assert_array_equal(a.theta_dot, b.theta_dot)
         q = q + a.theta_dot * PAPER.dt_s
         evaluation = system.evaluate(q)
+
+
+def test_a_stalled_warm_start_is_retried_cold_before_falling_back(monkeypatch):
+    _, controller, evaluation = start(PAPER, 'qp')
+    solve, warm_starts, calls = controller.solver.solve, [], []
+
+    def stalls_once(*args):
+        calls.append(args)
+        if len(calls) == 1:
+            return Solution(False, 'maximum iterations reached', np.zeros(controller.nz + 3))
+        return solve(*args)
+    monkeypatch.setattr(controller.solver, 'solve', stalls_once)
+    monkeypatch.setattr(controller.solver, 'warm_start',
+                        lambda x, y: warm_starts.append((x.copy(), y.copy())))
+    command = controller.compute(evaluation, 0.0)
+    assert (controller.cold_restarts, controller.fallbacks) == (1, 0)
+    assert command.status is Status.SOLVED
+    assert len(warm_starts) == 1 and not np.any(warm_starts[0][0]) and not np.any(
+        warm_starts[0][1])
 
 
 def test_an_infeasible_qp_falls_back_and_is_counted():

@@ -14,7 +14,8 @@ subject to ``-delta - s <= d - J_p T Z z <= delta + s`` (17) with
 ``d = p_d(t + T) - p(theta)``, ``max((theta^- - theta)/T, -v) <= Z z <=
 min((theta^+ - theta)/T, v)`` (19, 20) and ``s >= 0``.
 The problem is set up once; each period updates ``q``, ``l``, ``u`` and the values of
-``A`` (fixed sparsity pattern) and warm-starts from the previous solution.
+``A`` (fixed sparsity pattern, filled by the compiled `qp_period`) and warm-starts from
+the previous solution.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import scipy.sparse as sp
 from .base import Command, Gains, Status
 from .closed_form import ClosedFormController, limit
 from .osqp_solver import INFINITY, PeriodicQP
+from .._kernels import qp_period
 from ..constrained import Evaluation
 from ..trajectory import Trajectory
 
@@ -49,15 +51,20 @@ class QPController:
         self.n, self.k, self.m = n, k, m
         self.speed_box = np.full(n, float(speed_box))
         self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        # The QP's angle bounds sit ANGLE_MARGIN inside the limits, so that the solver's
+        # tolerance cannot carry a joint past the real limit (checked again by limit()).
+        self._lower_inside = self.lower + ANGLE_MARGIN_RAD
+        self._upper_inside = self.upper - ANGLE_MARGIN_RAD
         self.speed_limit = np.asarray(speed_limit, dtype=float)
         self.scaling = scaling
         self.singular_sigma_min_m = singular_sigma_min_m
-        box = np.minimum(self.speed_box, self.speed_limit)
-        self.fallback = ClosedFormController(gains, dt_s, box, lower, upper,
+        self._box = np.minimum(self.speed_box, self.speed_limit)   # what a command may reach
+        self.fallback = ClosedFormController(gains, dt_s, self._box, lower, upper,
                                              singular_sigma_min_m)
         self.scale_M = self.scale_C = 1.0
         self.trajectory: Trajectory | None = None
         self.fallbacks = 0
+        self.cold_restarts = 0             # periods that needed a second, cold-started solve
         self.last_status = ''
         self._setup(qp_lambda, qp_rho, max_iter, eps)
 
@@ -127,31 +134,22 @@ class QPController:
                            f'{self.singular_sigma_min_m:g} m')
         T, n, k, m, nz = self.dt_s, self.n, self.k, self.m, self.nz
         q = evaluation.q
-        # The QP's angle bounds sit ANGLE_MARGIN inside the limits, so that the solver's
-        # tolerance cannot carry a joint past the real limit (checked again below).
-        lo = np.maximum((self.lower + ANGLE_MARGIN_RAD - q) / T, -self.speed_box)
-        hi = np.minimum((self.upper - ANGLE_MARGIN_RAD - q) / T, self.speed_box)
-        if np.any(lo > hi):
+        N = evaluation.null_basis()
+        d = self.trajectory.sample(t + T).position_m - evaluation.tool_position_m
+        A_x, feasible = qp_period(
+            evaluation.J_p, N, self.objective_gradient(evaluation), q, self._lower_inside,
+            self._upper_inside, self.speed_box, T, d, self.gains.delta_m, self._A_dense,
+            *self._A_index, self._q, self._l, self._u)
+        if not feasible:
             return self._fallback(evaluation, t, 'a joint is outside its angle range by more '
                                   'than one period at the speed box')
-        N = evaluation.null_basis()
-        Z_top = N                                        # (k, k - m)
-        d = self.trajectory.sample(t + T).position_m - evaluation.tool_position_m
-        JpTZ = np.empty((3, nz))
-        JpTZ[:, :k - m] = (evaluation.J_p[:, :k] @ N) * T
-        JpTZ[:, k - m:] = evaluation.J_p[:, k:] * T
-        A = self._A_dense
-        A[0:3, :nz] = JpTZ
-        A[3:6, :nz] = JpTZ
-        A[6:6 + k, :k - m] = Z_top
-        g = self.objective_gradient(evaluation)
-        self._q[:k - m] = -T * (N.T @ g[:k])
-        self._q[k - m:nz] = -T * g[k:]
-        delta = self.gains.delta_m
-        self._l[0:3] = d - delta
-        self._u[3:6] = d + delta
-        self._l[6:6 + n], self._u[6:6 + n] = lo, hi
-        result = self.solver.solve(self._q, self._l, self._u, A[self._A_index])
+        result = self.solver.solve(self._q, self._l, self._u, A_x)
+        if not result.solved:
+            # ADMM can stall from the last period's solution (seen in 1 of 4000 periods,
+            # and after a restart at another pose); once more from a cold start
+            self.solver.warm_start(x=np.zeros(self.nz + 3), y=np.zeros(self._l.size))
+            result = self.solver.solve(self._q, self._l, self._u, A_x)
+            self.cold_restarts += 1
         if not result.solved:
             return self._fallback(evaluation, t, f'OSQP: {result.status}')
         z = result.x[:nz]
@@ -159,8 +157,7 @@ class QPController:
         theta_dot[:k] = N @ z[:k - m]
         theta_dot[k:] = z[k - m:]
         # OSQP meets the box to its tolerance; one uniform factor makes it exact.
-        return limit(theta_dot, q, T, np.minimum(self.speed_box, self.speed_limit),
-                     self.lower, self.upper)
+        return limit(theta_dot, q, T, self._box, self.lower, self.upper)
 
     def _fallback(self, evaluation: Evaluation, t: float, reason: str) -> Command:
         self.fallbacks += 1
@@ -168,6 +165,5 @@ class QPController:
         command = self.fallback.raw_command(evaluation, t)
         if command.status is Status.SINGULAR:
             return command
-        return limit(command.theta_dot, evaluation.q, self.dt_s,
-                     np.minimum(self.speed_box, self.speed_limit), self.lower, self.upper,
-                     Status.FALLBACK, reason)
+        return limit(command.theta_dot, evaluation.q, self.dt_s, self._box, self.lower,
+                     self.upper, Status.FALLBACK, reason)

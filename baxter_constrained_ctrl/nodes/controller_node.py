@@ -7,7 +7,8 @@ config/controller.yaml``. Topics: ``joint_state_topic`` (sensor_msgs/JointState)
 ``command_type: joint_state``) out; ``~/desired_tool_position`` and ``~/tool_position``
 (geometry_msgs/PointStamped, base frame ``right_arm_mount``), ``~/metrics``
 (sensor_msgs/JointState: one named value per metric) and ``/diagnostics``. Services
-``~/start`` and ``~/stop`` (std_srvs/Trigger). The logic is `ControlLoop`'s.
+``~/start`` and ``~/stop`` (std_srvs/Trigger). The logic is `ControlLoop`'s; `main` runs
+the periods on the node's own clock (`spin_periodic`), the callbacks in between.
 """
 
 from __future__ import annotations
