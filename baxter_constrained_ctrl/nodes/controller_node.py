@@ -31,8 +31,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from .periodic import spin_periodic
-from .ros_common import (declare_all, make_executor, now_s, run_node, stamp_ns,
-                         STOP_REQUESTED)
+from .ros_common import declare_all, now_s, run_node, running, serving, stamp_ns
 from ..control_loop import ControlLoop, LoopOutput
 from ..errors import BaxterCtrlError
 from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
@@ -226,13 +225,8 @@ class ControllerNode(Node):
 
 def spin(node: ControllerNode) -> None:
     """Run the node's periods with `spin_periodic`, its callbacks in between."""
-    executor = make_executor(node.loop.config.executor, node)
-    try:
-        spin_periodic(executor, node.period_s, node.run_period,
-                      lambda: node.context.ok() and not STOP_REQUESTED.is_set())
-    finally:
-        executor.remove_node(node)
-        executor.shutdown()
+    with serving(node, node.loop.config.executor) as executor:
+        spin_periodic(executor, node.period_s, node.run_period, lambda: running(node))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -26,7 +26,7 @@ from .ros_common import declare_all, run_node, spin_until_stopped
 from ..errors import BaxterCtrlError
 from ..kinematics import ARM_JOINTS, ArmModel
 from ..mock_robot import BAXTER_JOINTS, MockArm
-from ..params import EXECUTORS, PAPER_THETA0, ParameterSpec
+from ..params import PAPER_THETA0, ParameterSpec, SPECS
 
 _S = ParameterSpec
 MOCK_PARAMETERS = (
@@ -46,8 +46,7 @@ MOCK_PARAMETERS = (
     _S('position_noise', 0.0, 'fault injection: std of noise added to positions [rad]',
        lo=0.0, hi=1.0),
     _S('seed', 0, 'random seed of the fault injection', lo=0, hi=2 ** 31 - 1),
-    _S('executor', 'events', "events (rclpy's C++ EventsExecutor, experimental in Jazzy) | "
-       'single_threaded (the stable Python executor)', choices=EXECUTORS),
+    SPECS['executor'],                 # the controller's: same choice, same meaning
 )
 
 

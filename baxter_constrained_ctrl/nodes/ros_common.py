@@ -9,11 +9,12 @@ command can still be published.
 from __future__ import annotations
 
 import argparse
+from contextlib import contextmanager
 import gc
 import signal
 import sys
 import threading
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Iterator
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
@@ -96,25 +97,31 @@ def init_without_signal_handlers(argv: list[str] | None, interrupt_raises: bool 
     signal.signal(signal.SIGTERM, interrupt)
 
 
-def make_executor(name: str, node: Node) -> Executor:
-    """Return an executor of kind ``name`` (one of `params.EXECUTORS`) with ``node`` added."""
+@contextmanager
+def serving(node: Node, name: str) -> Iterator[Executor]:
+    """Give an executor of kind ``name`` (one of `params.EXECUTORS`) serving ``node``."""
     if name == 'events':
         executor = EventsExecutor(context=node.context)
     else:
         executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
-    return executor
+    try:
+        yield executor
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
+def running(node: Node) -> bool:
+    """Return whether ``node`` should keep going: its context is up, no stop was asked."""
+    return node.context.ok() and not STOP_REQUESTED.is_set()
 
 
 def spin_until_stopped(node: Node, executor_name: str) -> None:
     """Serve ``node``'s callbacks until `STOP_REQUESTED` is set or the context ends."""
-    executor = make_executor(executor_name, node)
-    try:
-        while node.context.ok() and not STOP_REQUESTED.is_set():
+    with serving(node, executor_name) as executor:
+        while running(node):
             executor.spin_once(timeout_sec=0.05)
-    finally:
-        executor.remove_node(node)
-        executor.shutdown()
 
 
 def now_s(node: Node) -> float:
