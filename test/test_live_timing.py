@@ -61,6 +61,12 @@ def test_the_floor_and_the_controller_are_judged_alike():
     text = format_node_bench(result)
     assert 'machine floor (bare deadline sleeper beside it): late 50.00 % (1 skipped)' in text
     assert 'largest command gap: 1.00 periods' in text
+    assert 'floor: as much fixed work' not in text
+    floor = floor_summary({'rate_hz': 500.0, 'lateness_ms': [0.0, 0.1], 'skipped': 0,
+                           'work_ms': [0.4, 2.5], 'work_target_ms': 0.4})
+    assert floor['work']['max_ms'] == pytest.approx(2.5) and floor['work_target_ms'] == 0.4
+    result['floor'] = floor
+    assert 'floor: as much fixed work  median   1.450 ms' in format_node_bench(result)
 
 
 def test_fallbacks_are_counted_over_the_window_and_named_for_the_qp_only():

@@ -10,7 +10,7 @@ import threading
 from baxter_constrained_ctrl.nodes.ros_common import configure_realtime
 from baxter_constrained_ctrl.runtime import realtime
 from baxter_constrained_ctrl.runtime.realtime import (apply_realtime, deadline_floor,
-                                                      parse_cpus)
+                                                      FixedWork, parse_cpus)
 import pytest
 
 
@@ -107,10 +107,37 @@ def test_the_floor_measures_lateness_and_skips_on_the_controllers_grid():
     assert len(result['lateness_ms']) + result['skipped'] == 10
 
 
+def test_the_floor_times_its_fixed_work_after_each_wake_up():
+    clock = Clock([0.0, 25e-3, 0.0])          # the second wake-up skips two periods
+
+    def work():                                # 0.4 ms, then 3 ms (a stretched one)
+        clock.now += 3e-3 if len(calls) == 1 else 0.4e-3
+        calls.append(clock.now)
+    calls = []
+    result = deadline_floor(100.0, 0.05, clock, clock.sleep, work=work)
+    assert len(result['work_ms']) == len(result['lateness_ms']) == len(calls) == 3
+    assert result['work_ms'] == pytest.approx([0.4, 3.0, 0.4], abs=1e-6)
+    assert 'work_ms' not in deadline_floor(100.0, 0.02, clock, clock.sleep)
+
+
+def test_the_fixed_work_is_calibrated_from_the_median_pass():
+    ticks = iter(range(10 ** 6))
+
+    def clock():                               # every reading 5 us after the one before
+        return next(ticks) * 5e-6
+    assert FixedWork.calibrated(1e-3, clock).repeats == 200
+    assert FixedWork.calibrated(0.0, clock).repeats == 1       # never no work at all
+    work = FixedWork(3)
+    assert work() is None and work._pass() == pytest.approx(sum(i % 97 for i in range(256))
+                                                            * 1.0001)
+
+
 def test_the_floor_runs_as_a_bare_script_of_the_standard_library():
     out = subprocess.run([sys.executable, str(Path(realtime.__file__)), '--rate', '1000',
-                          '--duration', '0.05'], capture_output=True, text=True, check=True,
-                         timeout=30)
+                          '--duration', '0.05', '--work-ms', '0.1'], capture_output=True,
+                         text=True, check=True, timeout=30)
     result = json.loads(out.stdout)
     assert len(result['lateness_ms']) + result['skipped'] == 50
+    assert len(result['work_ms']) == len(result['lateness_ms'])
+    assert all(ms > 0.0 for ms in result['work_ms']) and result['work_target_ms'] == 0.1
     assert result['refused'] == []

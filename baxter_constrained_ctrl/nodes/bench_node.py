@@ -8,7 +8,8 @@ of the period, the time from the start of a period to the publication of its com
 step, the largest gap between two published commands, and the age of the joint state each
 command was computed from. Beside the nodes, over the same seconds, a bare deadline
 sleeper (`runtime.realtime`, in the controller's scheduling class) measures the machine's
-floor: what the same schedule gets on this machine when it does nothing.
+floor: what the same schedule gets on this machine, and how long a fixed computation the
+size of the controller's median step takes on it (`realtime.FixedWork`).
 """
 
 from __future__ import annotations
@@ -36,6 +37,9 @@ from ..runtime import realtime
 from ..runtime.mock_params import MOCK_NODE_NAME
 
 __all__ = ['bench_node', 'format_node_bench']
+
+WARM_UP_PERIODS = 100
+"""Tracking periods before the measurement; their median step sizes the floor's work."""
 
 
 class _Columns:
@@ -85,10 +89,11 @@ def _parameter_document(config_file: Path, controller_name: str, rate_hz: float,
     return document, dict(config.values)
 
 
-def _start_floor(rate_hz: float, duration_s: float, controller: dict) -> subprocess.Popen:
-    """Start the bare deadline sleeper in the controller's scheduling class."""
+def _start_floor(rate_hz: float, duration_s: float, controller: dict,
+                 work_ms: float) -> subprocess.Popen:
+    """Start the deadline sleeper, doing ``work_ms`` of fixed work, as the controller runs."""
     command = [sys.executable, realtime.__file__, '--rate', str(rate_hz),
-               '--duration', str(duration_s),
+               '--duration', str(duration_s), '--work-ms', f'{work_ms:.4f}',
                '--thread-priority', str(controller['thread_priority'])]
     if controller['lock_memory']:
         command.append('--lock-memory')
@@ -146,13 +151,15 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
             children += [start_node(name, params, dict(os.environ)) for name in NODES]
             pid = children[NODES.index('controller_node')].pid
             deadline = time.monotonic() + 30.0
-            while not metrics.count and time.monotonic() < deadline:
+            while metrics.count < WARM_UP_PERIODS and time.monotonic() < deadline:
                 time.sleep(0.05)
-            if not metrics.count:
+            if metrics.count < WARM_UP_PERIODS:
                 raise BaxterCtrlError('the controller never started tracking')
+            # the floor does, each period, the work of the controller's median step
+            work_ms = float(np.median(metrics.columns(0, metrics.count)['step_time_ms']))
             log(f'bench --node: {controller} tracking at {rate_hz:g} Hz, measuring '
                 f'{duration_s:g} s')
-            floor = _start_floor(rate_hz, duration_s, values)
+            floor = _start_floor(rate_hz, duration_s, values, work_ms)
             first, first_arrival = metrics.count, len(arrivals)
             ours = [os.getpid()] + [child.pid for child in children]
             rss_start, faults_start, cpu_start = _rss_mb(pid), _faults(pid), _cpu(ours)

@@ -67,12 +67,21 @@ def arrival_gaps(arrivals_s: np.ndarray, period_s: float) -> dict:
 
 
 def floor_summary(floor: dict) -> dict:
-    """Return the late share, lateness and skipped periods of the bare deadline sleeper."""
+    """
+    Return the late share, lateness and skipped periods of the deadline sleeper.
+
+    With its fixed work (``work_ms``) also that work's times and the target it was
+    calibrated to (the controller's median step), ``work_target_ms``.
+    """
     lateness = np.asarray(floor['lateness_ms'], dtype=float)
     period_ms = 1e3 / floor['rate_hz']
-    return {'late_share': late_share(lateness, floor['skipped'], period_ms),
-            'periods': int(lateness.size), 'skipped': int(floor['skipped']),
-            'lateness': stats(lateness), 'refused': list(floor.get('refused', []))}
+    summary = {'late_share': late_share(lateness, floor['skipped'], period_ms),
+               'periods': int(lateness.size), 'skipped': int(floor['skipped']),
+               'lateness': stats(lateness), 'refused': list(floor.get('refused', []))}
+    if floor.get('work_ms'):
+        summary['work'] = stats(np.asarray(floor['work_ms'], dtype=float))
+        summary['work_target_ms'] = float(floor['work_target_ms'])
+    return summary
 
 
 def summarize(columns: dict[str, np.ndarray], rate_hz: float, duration_s: float,
@@ -147,8 +156,10 @@ def format_node_bench(r: dict) -> str:
     lines += [line('period lateness', r['period_lateness']),
               line('period start -> publish', r['period_start_to_publish']),
               line('joint state age', r['joint_state_age']),
-              line('step (evaluation + solve)', r['step_time']),
-              line('period busy (all of it)', r['period_busy']),
+              line('step (evaluation + solve)', r['step_time'])]
+    if 'work' in r.get('floor', {}):             # the same work, fixed, in the floor
+        lines.append(line('floor: as much fixed work', r['floor']['work']))
+    lines += [line('period busy (all of it)', r['period_busy']),
               line('gap between commands', r['command_gap'])]
     if 'fallbacks' in r:
         error = f"largest tracking error {r['max_error_mm']:.3f} mm (|e| of the measured states)"
