@@ -10,6 +10,7 @@ import gc
 import math
 
 from baxter_constrained_ctrl.nodes.periodic import (margin_for, OverrunLog, QuietCollector,
+                                                    QuietTasks,
                                                     spin_periodic, STARVED_PERIODS)
 import pytest
 
@@ -199,3 +200,42 @@ def test_the_quiet_collector_collects_young_garbage_that_piles_up_regardless(gc_
         del garbage
         collector(0.0)
         assert gc_watch == [0] and collector.collections == [1, 0, 0]
+
+
+def test_housekeeping_runs_between_periods_when_due_and_when_it_fits():
+    clock = SimClock()
+    ran = []
+
+    def task(name, cost_s):
+        def call():
+            ran.append((name, round(clock.now - 1000.0, 6)))
+            clock.now += cost_s
+        return call
+    tasks = QuietTasks([(0.5, task('markers', 0.4e-3)), (0.5, task('graph', 0.1e-3))], clock)
+    assert tasks(1e-3) == 1e-3 and ran == []                    # nothing due yet
+    clock.now += 0.5
+    assert tasks(1e-3) == pytest.approx(0.6e-3)                  # one task per call: 0.4 ms
+    assert tasks(1e-3) == pytest.approx(0.9e-3)                  # then the next one
+    assert ran == [('markers', 0.5), ('graph', 0.5004)]
+    clock.now = 1001.001                                         # both due again; markers'
+    assert tasks(0.7e-3) == pytest.approx(0.6e-3)                # 2 x 0.4 ms don't fit
+    assert tasks(0.7e-3) == 0.7e-3 and tasks.runs == [1, 2]
+    clock.now = 1001.5                                           # a period overdue: it runs
+    assert tasks(0.1e-3) == pytest.approx(-0.3e-3)
+    assert tasks.runs == [2, 2] and ran[-1] == ('markers', 1.5)
+
+
+def test_housekeeping_in_the_loop_never_delays_a_period():
+    clock = SimClock()
+    ran = []
+
+    def markers():                       # 2 ms of work every 50 ms
+        ran.append(clock.now)
+        clock.now += 2e-3
+    tasks = QuietTasks([(0.05, markers)], clock)
+    _, calls, _ = run(3e-3, 100, clock=clock, between=tasks)
+    first = calls[0][0]
+    assert [s - first for s, _, _ in calls] == pytest.approx([k * PERIOD for k in range(100)])
+    assert all(started == scheduled for scheduled, started, _ in calls)
+    gaps = [b - a for a, b in zip(ran, ran[1:])]  # each after the period when it fell due
+    assert len(ran) == 20 and all(0.05 - 1e-9 <= gap < 0.05 + PERIOD for gap in gaps)

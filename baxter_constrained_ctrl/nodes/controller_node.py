@@ -22,6 +22,7 @@ from array import array
 import math
 import sys
 import time
+from typing import Callable
 
 from baxter_core_msgs.msg import AssemblyState, JointCommand
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -39,7 +40,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from .markers import marker_specs, serialize_marker_array
-from .periodic import QuietCollector, spin_periodic
+from .periodic import QuietCollector, QuietTasks, spin_periodic
 from .ros_common import (configure_realtime, declare_all, LATCHED, now_s, run_node, running,
                          serving, stamp_ns)
 from ..errors import BaxterCtrlError
@@ -58,7 +59,7 @@ COMMANDER_CHECK_PERIOD_S = 0.5
 """How often the graph is asked whether another node commands the arm [s]."""
 DIAGNOSTIC_PERIOD_S = 0.1
 MARKER_PERIOD_S = 0.5
-"""~/markers is published this often, by a timer of its own (outside the periods)."""
+"""~/markers is published this often, between periods."""
 _LEVEL = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
           'error': DiagnosticStatus.ERROR}
 ANNOUNCE_PERIOD_S = 1.0
@@ -77,10 +78,13 @@ class ControllerNode(Node):
         """
         Declare the parameters, build the loop, and create topics and services.
 
-        With ``own_timer`` (the default, for any executor) an rclpy timer runs the
-        periods; `main` passes False and runs them with `spin_periodic` instead.
+        With ``own_timer`` (the default, for any executor) rclpy timers run the periods
+        and the ``housekeeping``; `main` passes False and runs both with `spin_periodic`
+        instead (the housekeeping between periods, `QuietTasks`).
         """
         super().__init__(NODE_NAME, **kwargs)
+        self.housekeeping: list[tuple[float, Callable[[], None]]] = []
+        """(period [s], callback): what runs every so often beside the periods."""
         try:
             values = declare_all(self, CONTROLLER_PARAMETERS)
             self.loop = ControlLoop(ControllerConfig(values), live=True)
@@ -108,18 +112,20 @@ class ControllerNode(Node):
         self.description_pub.publish(String(data=urdf_path().read_text()))
         self.markers_pub = self.create_publisher(MarkerArray, '~/markers', 1)
         self.scene = SceneRecorder()
-        self.create_timer(MARKER_PERIOD_S, self._publish_markers)
+        self.housekeeping.append((MARKER_PERIOD_S, self._publish_markers))
         self.create_subscription(JointState, config.joint_state_topic, self._on_joint_state,
                                  qos_profile_sensor_data)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/stop', self._on_stop)
-        self.create_timer(COMMANDER_CHECK_PERIOD_S, self._check_other_commanders)
+        self.housekeeping.append((COMMANDER_CHECK_PERIOD_S, self._check_other_commanders))
         self.period_s = 1.0 / config.rate_hz
         self._timer_origin = time.monotonic()
         self._periods = 0
         self.skipped_periods = 0           # periods that never started (overrun)
         if own_timer:
             self.timer = self.create_timer(self.period_s, self._on_timer)
+            for period_s, callback in self.housekeeping:
+                self.create_timer(period_s, callback)
         self._last_diagnostic = (None, -1.0)
         self._desired_msg, self._actual_msg = PointStamped(), PointStamped()
         self._desired_msg.header.frame_id = self._actual_msg.header.frame_id = BASE_FRAME
@@ -143,7 +149,7 @@ class ControllerNode(Node):
         if rate_hz is not None:
             self._rate_msg = UInt16(data=rate_hz)
         self._announce()
-        self.create_timer(ANNOUNCE_PERIOD_S, self._announce)
+        self.housekeeping.append((ANNOUNCE_PERIOD_S, self._announce))
 
     # --- callbacks: message -> arrays -> one core call -> message ----------------------
     def _on_joint_state(self, msg: JointState) -> None:
@@ -342,14 +348,17 @@ def spin(node: ControllerNode) -> None:
     Run the node's periods with `spin_periodic`, its callbacks in between.
 
     The thread gets the real-time options (`configure_realtime`) before the executor
-    is made, so that the executor's own timer thread inherits them; the garbage collector
-    runs only between periods (`QuietCollector`); overruns are warned of once a second.
+    is made, so that the executor's own timer thread inherits them; the housekeeping
+    (`QuietTasks`) and then the garbage collector (`QuietCollector`) run only between
+    periods, in the quiet time left; overruns are warned of once a second.
     """
     config = node.loop.config
     configure_realtime(node, config.values)
+    tasks = QuietTasks(node.housekeeping)
     with serving(node, config.executor) as executor, QuietCollector() as collector:
         spin_periodic(executor, node.period_s, node.run_period, lambda: running(node),
-                      between=collector, warn=node.get_logger().warning)
+                      between=lambda quiet_s: collector(tasks(quiet_s)),
+                      warn=node.get_logger().warning)
 
 
 def main(argv: list[str] | None = None) -> int:

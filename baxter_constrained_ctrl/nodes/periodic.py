@@ -11,8 +11,10 @@ delays a period; a callback that arrives inside the margin runs right after the 
 An overrun is handled as ros2_control's controller_manager does: the periods it covered
 are skipped (the next one starts on the absolute grid), counted, and reported in one
 warning at most every `OVERRUN_WARNING_INTERVAL_S` (`OverrunLog`), outside the period.
-`QuietCollector` keeps the garbage collector out of the periods: it runs in the quiet
-time right after one, when there is room for it.
+`QuietCollector` keeps the garbage collector out of the periods, and `QuietTasks` the
+node's housekeeping (markers, the graph check): both run in the quiet time right after
+a period, when there is room for them. As rclpy timers they fired whenever they fell
+due, also just before a period began: a 0.3-0.5 ms marker publication then delayed it.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from __future__ import annotations
 import gc
 import math
 import time
-from typing import Callable
+from typing import Callable, Iterable
 
 from rclpy.executors import Executor
 
@@ -119,6 +121,42 @@ class QuietCollector:
         self._cost_s[generation] = took
         self.collections[generation] += 1
         self.worst_s[generation] = max(self.worst_s[generation], took)
+
+
+class QuietTasks:
+    """
+    Callbacks due every so often, run between periods: each when due and when it fits.
+
+    Called after each period with the quiet time left [s], it runs the first task whose
+    period has passed if twice its last duration fits in that time (or it is overdue by
+    a whole period of its own: it is never starved), and returns the quiet time left.
+    """
+
+    FIRST_GUESS_S = 0.5e-3
+
+    def __init__(self, tasks: Iterable[tuple[float, Callable[[], None]]],
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self._clock = clock
+        now = clock()
+        # [period, task, due, last duration]
+        self._tasks = [[float(period), task, now + period, self.FIRST_GUESS_S]
+                       for period, task in tasks]
+        self.runs = [0] * len(self._tasks)
+        """Times each task ran, in the order given."""
+
+    def __call__(self, quiet_s: float) -> float:
+        """Run at most one task that is due and fits in ``quiet_s`` [s]; return what is left."""
+        now = self._clock()
+        for i, entry in enumerate(self._tasks):
+            period, task, due, cost = entry
+            if now < due or (2.0 * cost > quiet_s and now < due + period):
+                continue
+            task()
+            took = self._clock() - now
+            entry[2], entry[3] = now + period, took
+            self.runs[i] += 1
+            return quiet_s - took
+        return quiet_s
 
 
 def margin_for(period_s: float) -> float:
