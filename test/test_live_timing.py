@@ -67,6 +67,10 @@ def test_the_floor_and_the_controller_are_judged_alike():
     assert floor['work']['max_ms'] == pytest.approx(2.5) and floor['work_target_ms'] == 0.4
     result['floor'] = floor
     assert 'floor: as much fixed work  median   1.450 ms' in format_node_bench(result)
+    result['controller_rss_mb'] = {'start': 300.0, 'middle': 301.5, 'end': 301.75, 'max': 302.0}
+    assert ('controller memory (RSS): 300.0 MiB at the start, 301.5 halfway, 301.8 at the end '
+            '(growth +1.75 MiB, over the second half +0.25 MiB), at most 302.0 MiB'
+            ) in format_node_bench(result)
 
 
 def test_fallbacks_are_counted_over_the_window_and_named_for_the_qp_only():

@@ -38,6 +38,8 @@ from ..runtime.mock_params import MOCK_NODE_NAME
 
 __all__ = ['bench_node', 'format_node_bench']
 
+RSS_EVERY_S = 1.0
+"""The controller's resident memory is read this often during the measurement."""
 WARM_UP_PERIODS = 100
 """Tracking periods before the measurement; their median step sizes the floor's work."""
 
@@ -161,11 +163,11 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
                 f'{duration_s:g} s')
             floor = _start_floor(rate_hz, duration_s, values, work_ms)
             first, first_arrival = metrics.count, len(arrivals)
-            ours = [os.getpid()] + [child.pid for child in children]
+            ours = [os.getpid(), floor.pid] + [child.pid for child in children]
             rss_start, faults_start, cpu_start = _rss_mb(pid), _faults(pid), _cpu(ours)
-            time.sleep(duration_s)
+            rss = [rss_start] + _watch_rss(pid, duration_s)
             last, last_arrival = metrics.count, len(arrivals)
-            rss_end, faults_end, cpu_end = _rss_mb(pid), _faults(pid), _cpu(ours)
+            faults_end, cpu_end = _faults(pid), _cpu(ours)
             scheduling = {'controller': _policy(pid),
                           'mock': _policy(children[NODES.index('mock_baxter')].pid)}
             floor_out, _ = floor.communicate(timeout=duration_s + 30.0)
@@ -181,12 +183,12 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
             rclpy.try_shutdown()
     return _result(metrics, first, last, np.frombuffer(arrivals, dtype=float)[
         first_arrival:last_arrival], floor_out, rate_hz, duration_s, controller,
-        scheduling, (rss_start, rss_end), (faults_start, faults_end), (cpu_start, cpu_end))
+        scheduling, rss, (faults_start, faults_end), (cpu_start, cpu_end))
 
 
 def _result(metrics: _Columns, first: int, last: int, arrivals: np.ndarray, floor_out: str,
             rate_hz: float, duration_s: float, controller: str, scheduling: dict,
-            rss: tuple, faults: tuple, cpu: tuple) -> dict:
+            rss: list, faults: tuple, cpu: tuple) -> dict:
     """Gather the statistics of a run (`live_timing`) and what /proc said of the controller."""
     measured = metrics.columns(first, last)
     before = metrics.columns(first - 1, first)['fallbacks'][0] if first > 0 else None
@@ -201,7 +203,9 @@ def _result(metrics: _Columns, first: int, last: int, arrivals: np.ndarray, floo
     result['scheduling'] = scheduling
     result['late_share_over_floor'] = result['late_share'] / max(
         result['floor']['late_share'], 1.0 / max(result['floor']['periods'], 1))
-    result['controller_rss_mb'] = {'start': rss[0], 'end': rss[1]}
+    if None not in rss[:1] and len(rss) > 1:
+        result['controller_rss_mb'] = {'start': rss[0], 'middle': rss[len(rss) // 2],
+                                       'end': rss[-1], 'max': max(rss)}
     if faults[0] is not None and faults[1] is not None:
         result['controller_faults'] = {k: faults[1][k] - faults[0][k] for k in faults[0]}
     if cpu[0] is not None and cpu[1] is not None:
@@ -258,6 +262,18 @@ def _faults(pid: int) -> dict | None:
     switches = next((int(line.split()[1]) for line in status.splitlines()
                      if line.startswith('nonvoluntary_ctxt_switches')), 0)
     return {'minor': int(fields[7]), 'major': int(fields[9]), 'involuntary_switches': switches}
+
+
+def _watch_rss(pid: int, duration_s: float, every_s: float = RSS_EVERY_S) -> list[float]:
+    """Wait ``duration_s`` [s], reading the RSS of ``pid`` every ``every_s``; return them [MiB]."""
+    readings = []
+    end = time.monotonic() + duration_s
+    while (left := end - time.monotonic()) > 0.0:
+        time.sleep(min(every_s, left))
+        rss = _rss_mb(pid)
+        if rss is not None:
+            readings.append(rss)
+    return readings
 
 
 def _rss_mb(pid: int) -> float | None:

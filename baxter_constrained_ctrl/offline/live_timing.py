@@ -133,7 +133,9 @@ def format_node_bench(r: dict) -> str:
     rss = r.get('controller_rss_mb', {})
     if rss.get('start') is not None:
         lines.append(f"controller memory (RSS): {rss['start']:.1f} MiB at the start, "
-                     f"{rss['end']:.1f} MiB at the end")
+                     f"{rss['middle']:.1f} halfway, {rss['end']:.1f} at the end (growth "
+                     f"{rss['end'] - rss['start']:+.2f} MiB, over the second half "
+                     f"{rss['end'] - rss['middle']:+.2f} MiB), at most {rss['max']:.1f} MiB")
     for key in ('first_minute', 'last_minute'):
         if key in r:
             m = r[key]
