@@ -15,7 +15,7 @@ import time
 from baxter_constrained_ctrl.factory import build_constrained_arm
 from baxter_constrained_ctrl.nodes.controller_node import ControllerNode
 from baxter_constrained_ctrl.nodes.mock_baxter import MockBaxter
-from baxter_constrained_ctrl.nodes.periodic import spin_periodic
+from baxter_constrained_ctrl.nodes.periodic import QuietTasks, spin_periodic
 from baxter_constrained_ctrl.params import load_config
 from helpers import THETA0
 import numpy as np
@@ -92,6 +92,36 @@ def test_the_production_period_loop_runs_or_counts_every_period(ros):
     assert node.loop.mode == 'tracking'
     assert len(probe.commands) == len(periods)
     assert sum(np.abs(c).max() > 0 for _, c in probe.commands) > 200
+
+
+def test_the_production_housekeeping_halts_beside_another_commander(ros):
+    make, probe, context, executor = ros
+    # as main() runs it: the graph check between the periods (QuietTasks), not on a timer
+    node = ControllerNode(own_timer=False, context=context, parameter_overrides=[
+        Parameter('controller', value='closed_form')])
+    executor.add_node(node)
+    assert [(period, callback.__name__) for period, callback in node.housekeeping] == [
+        (0.5, '_publish_markers'), (0.5, '_check_other_commanders')]
+    tasks = QuietTasks(node.housekeeping)
+    periods = []
+
+    def on_period(scheduled, started, skipped):
+        periods.append(scheduled)
+        node.run_period(scheduled, started, skipped)
+
+    def between(quiet_s):
+        probe.publish()
+        tasks(quiet_s)
+    try:
+        make(controller='closed_form')                   # a second one on the same topic
+        spin_periodic(executor, node.period_s, on_period,
+                      lambda: len(periods) < 1.5 / node.period_s, between=between)
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+    assert tasks.runs[1] >= 2                            # every 0.5 s, from 0.5 s on
+    refused = node.loop.start(time.monotonic())
+    assert 'one controller per arm' in refused and '/controller_node' in refused
 
 
 def test_sigterm_makes_the_controller_send_a_zero_command_and_exit(ros):

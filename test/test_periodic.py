@@ -212,20 +212,22 @@ def test_housekeeping_runs_between_periods_when_due_and_when_it_fits():
             clock.now += cost_s
         return call
     tasks = QuietTasks([(0.5, task('markers', 0.4e-3)), (0.5, task('graph', 0.1e-3))], clock)
+    assert QuietTasks([], clock)(1e-3) == 1e-3                   # nothing to do
     assert tasks(1e-3) == 1e-3 and ran == []                    # nothing due yet
     clock.now += 0.5
+    assert tasks(0.3e-3) == 0.3e-3 and ran == []                # 0.5 ms (a first guess) > 0.3
     assert tasks(1e-3) == pytest.approx(0.6e-3)                  # one task per call: 0.4 ms
     assert tasks(1e-3) == pytest.approx(0.9e-3)                  # then the next one
     assert ran == [('markers', 0.5), ('graph', 0.5004)]
-    clock.now = 1001.001                                         # both due again; markers'
-    assert tasks(0.7e-3) == pytest.approx(0.6e-3)                # 2 x 0.4 ms don't fit
-    assert tasks(0.7e-3) == 0.7e-3 and tasks.runs == [1, 2]
-    clock.now = 1001.5                                           # a period overdue: it runs
+    clock.now = 1001.001                                         # both due again: the one due
+    assert tasks(0.3e-3) == 0.3e-3 and tasks.runs == [1, 1]      # first (0.4 ms) doesn't fit,
+    clock.now = 1001.1                                           # until 0.2 x 0.5 s late
     assert tasks(0.1e-3) == pytest.approx(-0.3e-3)
-    assert tasks.runs == [2, 2] and ran[-1] == ('markers', 1.5)
+    assert tasks(0.2e-3) == pytest.approx(0.1e-3)                # then graph, which fits
+    assert tasks.runs == [2, 2] and ran[-2:] == [('markers', 1.1), ('graph', 1.1004)]
 
 
-def test_housekeeping_in_the_loop_never_delays_a_period():
+def test_housekeeping_in_the_loop_never_delays_a_period_when_it_fits():
     clock = SimClock()
     ran = []
 
@@ -239,3 +241,21 @@ def test_housekeeping_in_the_loop_never_delays_a_period():
     assert all(started == scheduled for scheduled, started, _ in calls)
     gaps = [b - a for a, b in zip(ran, ran[1:])]  # each after the period when it fell due
     assert len(ran) == 20 and all(0.05 - 1e-9 <= gap < 0.05 + PERIOD for gap in gaps)
+
+
+def test_housekeeping_that_never_fits_runs_a_fifth_of_its_period_late_at_most():
+    clock = SimClock()
+    ran = []
+
+    def graph_check():                   # 1 ms every 50 ms, after 9.8 ms periods of 10 ms
+        ran.append(clock.now)
+        clock.now += 1e-3
+    tasks = QuietTasks([(0.05, graph_check)], clock)
+    _, calls, _ = run(9.8e-3, 200, clock=clock, between=tasks)
+    gaps = [b - a for a, b in zip(ran, ran[1:])]
+    assert len(ran) >= 30 and all(gap <= 1.2 * 0.05 + PERIOD + 1e-9 for gap in gaps)
+    # a run delays the next periods by what it did not fit, never by more than its own
+    # length, and no period is lost to it
+    lateness = [started - scheduled for scheduled, started, _ in calls]
+    assert 0.5e-3 < max(lateness) <= 1e-3 + 1e-9
+    assert all(skipped == 0 for _, _, skipped in calls)

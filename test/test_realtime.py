@@ -120,16 +120,24 @@ def test_the_floor_times_its_fixed_work_after_each_wake_up():
     assert 'work_ms' not in deadline_floor(100.0, 0.02, clock, clock.sleep)
 
 
-def test_the_fixed_work_is_calibrated_from_the_median_pass():
-    ticks = iter(range(10 ** 6))
+class PassClock:
+    """Readings in pairs around a pass: 5 us each, but every fourth pass 1 ms (stretched)."""
 
-    def clock():                               # every reading 5 us after the one before
-        return next(ticks) * 5e-6
-    assert FixedWork.calibrated(1e-3, clock).repeats == 200
-    assert FixedWork.calibrated(0.0, clock).repeats == 1       # never no work at all
-    work = FixedWork(3)
-    assert work() is None and work._pass() == pytest.approx(sum(i % 97 for i in range(256))
-                                                            * 1.0001)
+    def __init__(self):
+        self.now, self.calls = 0.0, 0
+
+    def __call__(self):
+        if self.calls % 2:                             # the end of a pass
+            self.now += 1e-3 if (self.calls // 2) % 4 == 3 else 5e-6
+        self.calls += 1
+        return self.now
+
+
+def test_the_fixed_work_is_calibrated_from_the_median_pass():
+    # the median leaves out the stretched quarter (their mean would give 4 passes)
+    assert FixedWork.calibrated(1e-3, PassClock()).repeats == 200
+    assert FixedWork.calibrated(0.0, PassClock()).repeats == 1    # never no work at all
+    assert FixedWork(3)._pass() == pytest.approx(sum(i % 97 for i in range(256)) * 1.0001)
 
 
 def test_the_floor_runs_as_a_bare_script_of_the_standard_library():

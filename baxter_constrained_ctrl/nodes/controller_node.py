@@ -122,15 +122,15 @@ class ControllerNode(Node):
         self._timer_origin = time.monotonic()
         self._periods = 0
         self.skipped_periods = 0           # periods that never started (overrun)
-        if own_timer:
-            self.timer = self.create_timer(self.period_s, self._on_timer)
-            for period_s, callback in self.housekeeping:
-                self.create_timer(period_s, callback)
         self._last_diagnostic = (None, -1.0)
         self._desired_msg, self._actual_msg = PointStamped(), PointStamped()
         self._desired_msg.header.frame_id = self._actual_msg.header.frame_id = BASE_FRAME
         self._metrics_msg, self._metrics_names = JointState(), ()
         self.busy_s = 0.0                  # how long the last period took, publishing included
+        if own_timer:                      # last: everything is in the housekeeping by now
+            self.timer = self.create_timer(self.period_s, self._on_timer)
+            for period_s, callback in self.housekeeping:
+                self.create_timer(period_s, callback)
         self.get_logger().info(
             f'{config.controller} controller at {config.rate_hz:g} Hz on '
             f'{config.joint_state_topic} -> {topic} ({config.command_type})')

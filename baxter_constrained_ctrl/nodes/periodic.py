@@ -12,9 +12,10 @@ An overrun is handled as ros2_control's controller_manager does: the periods it 
 are skipped (the next one starts on the absolute grid), counted, and reported in one
 warning at most every `OVERRUN_WARNING_INTERVAL_S` (`OverrunLog`), outside the period.
 `QuietCollector` keeps the garbage collector out of the periods, and `QuietTasks` the
-node's housekeeping (markers, the graph check): both run in the quiet time right after
-a period, when there is room for them. As rclpy timers they fired whenever they fell
-due, also just before a period began: a 0.3-0.5 ms marker publication then delayed it.
+node's housekeeping (markers, the graph check, Baxter's announcements): both run in the
+quiet time right after a period, when there is room for them. As rclpy timers they fired
+whenever they fell due, also just before a period began: a 0.3-0.5 ms marker publication
+then delayed it.
 """
 
 from __future__ import annotations
@@ -127,12 +128,15 @@ class QuietTasks:
     """
     Callbacks due every so often, run between periods: each when due and when it fits.
 
-    Called after each period with the quiet time left [s], it runs the first task whose
-    period has passed if twice its last duration fits in that time (or it is overdue by
-    a whole period of its own: it is never starved), and returns the quiet time left.
+    Called after each period with the quiet time left [s], it runs the task that fell
+    due first, if its last duration fits in that time, or regardless once it is
+    `LATE_FRACTION` of its own period late (the graph check, every 0.5 s, is never more
+    than 0.1 s and a control period late), and returns the quiet time left. One task
+    per call: the next one waits for the next period's quiet time.
     """
 
     FIRST_GUESS_S = 0.5e-3
+    LATE_FRACTION = 0.2
 
     def __init__(self, tasks: Iterable[tuple[float, Callable[[], None]]],
                  clock: Callable[[], float] = time.monotonic) -> None:
@@ -145,18 +149,20 @@ class QuietTasks:
         """Times each task ran, in the order given."""
 
     def __call__(self, quiet_s: float) -> float:
-        """Run at most one task that is due and fits in ``quiet_s`` [s]; return what is left."""
+        """Run the task due first if it fits in ``quiet_s`` [s] or is late; return what is left."""
+        if not self._tasks:
+            return quiet_s
         now = self._clock()
-        for i, entry in enumerate(self._tasks):
-            period, task, due, cost = entry
-            if now < due or (2.0 * cost > quiet_s and now < due + period):
-                continue
-            task()
-            took = self._clock() - now
-            entry[2], entry[3] = now + period, took
-            self.runs[i] += 1
-            return quiet_s - took
-        return quiet_s
+        i = min(range(len(self._tasks)), key=lambda k: self._tasks[k][2])
+        entry = self._tasks[i]
+        period, task, due, cost = entry
+        if now < due or (cost > quiet_s and now < due + self.LATE_FRACTION * period):
+            return quiet_s
+        task()
+        took = self._clock() - now
+        entry[2], entry[3] = now + period, took
+        self.runs[i] += 1
+        return quiet_s - took
 
 
 def margin_for(period_s: float) -> float:
