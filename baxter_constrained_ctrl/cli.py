@@ -260,7 +260,9 @@ def _analysis_summary(r: dict) -> str:
         f"run of {r['duration_s']:.1f} s, {r['samples']} joint states, {r['commands']} commands"
         + (f' at {rate:.1f} Hz (period jitter {r["command_period_jitter_ms"]:.3f} ms)'
            if rate else ''),
-        f"W_M = {r['W_M']:.4f}  W_C = {r['W_C']:.2f}  (recomputed from the joint states)",
+        f"W_M = {r['W_M']:.4f}  W_C = {r['W_C']:.2f}  (recomputed from the joint states)"
+        + (f"; {r['runs']} runs (tracking began again after lost joint states; each run's "
+           'constraint is measured from its own start)' if r.get('runs', 1) > 1 else ''),
         (f"max |e| = {r['max_abs_error_mm']:.3f} mm, rms per axis "
          f"{', '.join(f'{v:.3f}' for v in r['error_rms_mm'])} mm"
          if r['max_abs_error_mm'] is not None else 'max |e|: no tracking error could be '

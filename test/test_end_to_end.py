@@ -6,6 +6,11 @@ the tracking error, the constraint velocity recomputed from the recorded joint s
 the limits, and the last command being zero after the controller is stopped.
 """
 
+import os
+import signal
+import threading
+import time
+
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
 from baxter_constrained_ctrl.nodes.demo import run_demo
 from mcap.reader import make_reader
@@ -55,3 +60,27 @@ def test_the_bag_is_readable_by_mcap_and_ends_with_a_zero_command(demo_run):
     commands = [m.msg for m in read_bag(bag, ['/right_arm_velocity_controller/commands'])]
     assert np.abs(commands[len(commands) // 2].data).max() > 0
     np.testing.assert_array_equal(commands[-1].data, 0.0)
+
+
+def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
+    # the mock frozen for 0.4 s, 2 s into tracking (as when this machine stalls): the
+    # controller stops on stale input and waits; the demo, as operator, starts it again
+    pids, freezes = [], []
+
+    def freeze():
+        os.kill(pids[0], signal.SIGSTOP)
+        time.sleep(0.4)
+        os.kill(pids[0], signal.SIGCONT)
+
+    def log(text):
+        if 'started (pids ' in text:                     # mock_baxter first
+            pids.extend(int(p) for p in text.split('(pids ')[1].split(')')[0].split(', '))
+        if text.startswith('demo: tracking started') and not freezes:
+            freezes.append(threading.Timer(2.0, freeze))
+            freezes[0].start()
+    result = run_demo(None, 5.0, str(tmp_path / 'bag'), {'qp_time_limit': 0.0}, log=log)
+    freezes[0].join()
+    assert result['restarts'] == 1 and result['runs'] == 2
+    # each run's constraint is measured from the pose it started from
+    assert result['max_constraint_error_mm'] <= 0.2
+    assert result['joint_limit_violations'] == 0 and result['speed_limit_violations'] == 0

@@ -168,6 +168,37 @@ def analyze_messages(messages: Iterable, config: ControllerConfig) -> dict:
                                config.resolved_command_topic), config)[0]
 
 
+def start_stamp(data: RunData, period: tuple[int, dict]) -> int:
+    """Return the stamp of the joint state a period's run started from, else its own."""
+    stamp, m = period
+    if 'start_state_age_ms' not in m:
+        return stamp
+    wanted = stamp - int(round(m['start_state_age_ms'] * 1e6))
+    return min(data.states, key=lambda s: abs(s - wanted))
+
+
+def run_starts(data: RunData) -> list[int]:
+    """
+    Return the stamps of the joint states each run of a recording started from, in order.
+
+    A node that lost its joint states stops, and a new ``~/start`` begins a new run from
+    the pose the arm is in: its periods carry the new start (``start_state_age_ms``), a
+    jump after periods that were already under way (age > 0). Empty for a recording
+    without that metric; one run for a simulation's, whose periods all say 0.
+    """
+    starts: list[int] = []
+    previous, under_way = None, False
+    for stamp, m in data.metrics:
+        if 'start_state_age_ms' not in m:
+            continue
+        wanted = stamp - int(round(m['start_state_age_ms'] * 1e6))
+        if previous is None or (under_way and abs(wanted - previous) > STAMP_TOLERANCE_NS):
+            starts.append(start_stamp(data, (stamp, m)))
+            previous = wanted
+        under_way = m['start_state_age_ms'] > 0.0
+    return sorted(set(starts))
+
+
 def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
     """Return the analysis of a run and its time series (for the plots)."""
     system = build_constrained_arm(config)
@@ -187,19 +218,27 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
     stamps = sorted(s for s in states if t_start <= s <= t_end)
     times = (np.array(stamps) - origin) * 1e-9
     evaluations: dict[int, object] = {}
-    # the plane (line, point) of the start pose: the first state the node tracked from;
-    # the run's constraint_anchor decides whether the controller held it (section 9)
-    start = None
+    # the plane (line, point) of the start pose: the first state the node tracked from,
+    # and for each later run (a ~/start after lost joint states) the state it started
+    # from; the run's constraint_anchor decides whether the controller held it (section 9)
+    later = [s for s in run_starts(data) if s > stamps[0]] if stamps else []
+    starts: dict[int, object] = {}            # the stamp of the state each state's run began
+    run_of = {}
+    for stamp in stamps:
+        run_of[stamp] = max((s for s in later if s <= stamp), default=stamps[0])
     for stamp in stamps:
         try:
-            if start is None:
-                start = system.anchor_at(system.evaluate(states[stamp][0], gradients=False))
-            anchor = start if config.constraint_anchor == 'world' else None
+            key = run_of[stamp]
+            if key not in starts:           # the first run: its first state that evaluates
+                at = stamp if key == stamps[0] else key
+                starts[key] = system.anchor_at(system.evaluate(states[at][0], gradients=False))
+            anchor = starts[key] if config.constraint_anchor == 'world' else None
             evaluations[stamp] = system.evaluate(states[stamp][0], False, anchor)
         except SingularConfiguration:
             evaluations[stamp] = None
-    deviation = [float(np.abs(start.deviation_m(evaluations[s].constraint_position_m)).max())
-                 for s in stamps if evaluations[s] is not None]
+    deviation = [float(np.abs(starts[run_of[s]].deviation_m(
+        evaluations[s].constraint_position_m)).max())
+        for s in stamps if evaluations[s] is not None]
     # rectangle rule, one sample per period as in simulate: the last sample gets the
     # period before it
     dt = np.diff(times, append=2 * times[-1] - times[-2]) if times.size > 1 else np.zeros(1)
@@ -258,6 +297,7 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
         'max_actual_constraint_velocity_mm_s': max(cv, default=0.0) * 1e3,
         'max_constraint_error_mm': max(deviation, default=0.0) * 1e3,
         'constraint_anchor': config.constraint_anchor,
+        'runs': 1 + len(later),
         'max_constraint_velocity_fd_mm_s': max(cv_fd, default=0.0) * 1e3,
         'joint_limit_violations': int(np.sum(np.any(
             (qs < arm.lower_limits_rad - 1e-9) | (qs > arm.upper_limits_rad + 1e-9), axis=1))),

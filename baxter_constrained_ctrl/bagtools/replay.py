@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import collect, METRICS, read_records, run_config
+from .analysis import collect, METRICS, read_records, run_config, start_stamp
 from ..errors import BagError, SingularConfiguration
 from ..factory import (build_constrained_arm, build_controller, build_trajectory,
                        constraint_anchor)
@@ -61,7 +61,7 @@ def replay_run(data, config: ControllerConfig) -> dict:
     system = build_constrained_arm(config)
     controller = build_controller(config, system)
     # the pose tracking started from: the trajectory's p0 and the anchor are its
-    start = system.evaluate(data.states[_start_stamp(data, periods[0])][0], False)
+    start = system.evaluate(data.states[start_stamp(data, periods[0])][0], False)
     if 'start_state_age_ms' in periods[0][1]:
         p0 = start.tool_position_m
     else:      # recorded before the start state was: the first desired position less
@@ -139,12 +139,3 @@ def _halts(data, tracking: list[tuple[int, dict]], joints: list[str], T: float) 
         if missing > after.get('skipped_periods', 0.0) - before.get('skipped_periods', 0.0):
             halts.add(k)
     return halts
-
-
-def _start_stamp(data, period: tuple[int, dict]) -> int:
-    """Return the stamp of the joint state tracking started from (the anchor), else the first."""
-    stamp, m = period
-    if 'start_state_age_ms' not in m:
-        return stamp
-    wanted = stamp - int(round(m['start_state_age_ms'] * 1e6))
-    return min(data.states, key=lambda s: abs(s - wanted))

@@ -27,6 +27,8 @@ from ..runtime.mock_params import MOCK_NODE_NAME
 STARTUP_TIMEOUT_S = 30.0
 DRAIN_S = 0.5
 POLL_S = 0.05
+MAX_RESTARTS = 2
+"""Times the demo starts tracking again after the controller stopped on stale input."""
 
 
 def _parameter_file(config_file: Path, duration_s: float | None,
@@ -94,7 +96,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
             children.append(start_node(name, params, env))
         log(f'demo: mock_baxter and controller_node started (pids '
             f'{", ".join(str(c.pid) for c in children)}); recording to {bag_path}')
-        _wait_until_done(recorder, children, duration, log)
+        restarts = _wait_until_done(recorder, children, duration, log)
     finally:
         for child in reversed(children):
             stop_node(child)
@@ -107,36 +109,61 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     log(f'demo: {writer.count} messages recorded in {bag_path}')
     result = analyze_bag(bag_path)
     result['bag'] = str(bag_path)
+    result['restarts'] = restarts
     return result
 
 
-def _wait_until_done(recorder, children, duration_s: float, log) -> None:
-    """Start tracking once the recorder receives both nodes' topics; return when done."""
+def _wait_until_done(recorder, children, duration_s: float, log) -> int:
+    """
+    Start tracking once the recorder receives both nodes' topics; return when done.
+
+    The demo is the operator: when the controller stopped tracking because its joint
+    states stopped coming (it then waits, idle, for a ~/start), the demo starts it again
+    from the arm's pose once they are back, at most `MAX_RESTARTS` times, each with a
+    new deadline. Returns how many times it did; anything else that stops the run
+    raises `BaxterCtrlError`.
+    """
     from std_srvs.srv import Trigger
     started = time.monotonic()
     deadline = started + duration_s + STARTUP_TIMEOUT_S
     last_report = started
     start_client = recorder.create_client(Trigger, '/controller_node/start')
-    start_future = None
-    started_tracking = False
+    start_future = None               # a ~/start call not answered yet
+    asked = answered = tracking = False   # the first ~/start sent; answered; seen tracking
+    restarts = 0
     while time.monotonic() < deadline:
         time.sleep(POLL_S)
         for child in children:
             if child.poll() is not None:
                 raise BaxterCtrlError(f'a node exited early with status {child.returncode}')
-        if start_future is None and recorder.hears_everything() and \
-                start_client.service_is_ready():
-            start_future = start_client.call_async(Trigger.Request())
-        if not started_tracking and start_future is not None and start_future.done():
+        if not asked and recorder.hears_everything() and start_client.service_is_ready():
+            start_future, asked = start_client.call_async(Trigger.Request()), True
+        if start_future is not None and start_future.done():
             response = start_future.result()
             if not response.success:
                 raise BaxterCtrlError(f'the controller refused to start: {response.message}')
             log(f'demo: {response.message}')
-            started_tracking = True
+            start_future, answered, tracking = None, True, False
         if recorder.finished:
-            return
+            return restarts
+        if answered and not tracking and recorder.mode == 'tracking':
+            tracking = True
+            recorder.faults_seen.clear()                 # from here on: this run's faults
+        elif tracking and recorder.mode == 'idle' and 'stale_input' in recorder.faults_seen \
+                and not recorder.faults:                 # the joint states are back
+            if restarts == MAX_RESTARTS:
+                raise BaxterCtrlError(f'the controller lost its joint states {restarts + 1} '
+                                      'times (stale_input); the run was stopped')
+            restarts += 1
+            log(f'demo: the controller stopped on stale joint states (no joint state for '
+                f"longer than joint_state_timeout); starting it again from the arm's pose "
+                f'({restarts} of at most {MAX_RESTARTS})')
+            answered = tracking = False
+            start_future = start_client.call_async(Trigger.Request())
+            deadline = time.monotonic() + duration_s + STARTUP_TIMEOUT_S
         if time.monotonic() - last_report > 5.0:
             last_report = time.monotonic()
             log(f'demo: {last_report - started:5.1f} s, {recorder.writer.count} messages '
                 'recorded')
-    raise BaxterCtrlError(f'the run did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s')
+    raise BaxterCtrlError(f'the run did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s'
+                          ' of its start')

@@ -40,6 +40,9 @@ class BagRecorder(Node):
         self.joint_state_topic = joint_state_topic
         self.command_topic = command_topic
         self.finished = False             # the controller reported mode 'done'
+        self.mode = ''                    # the controller's mode in its last diagnostic
+        self.faults: set[str] = set()        # the faults of the last diagnostic
+        self.faults_seen: set[str] = set()   # every fault named in a diagnostic so far
         self.robot_ready = False          # the controller's last diagnostic: no robot_disabled
         self.heard: set[str] = set()
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
@@ -54,8 +57,13 @@ class BagRecorder(Node):
             if any(v.key == 'mode' and v.value == 'done' for v in status.values):
                 self.finished = True
             for value in status.values:
+                if value.key == 'mode':
+                    self.mode = value.value
                 if value.key == 'faults':
-                    self.robot_ready = 'robot_disabled' not in value.value.split(',')
+                    names = set(filter(None, value.value.split(',')))
+                    self.faults = names
+                    self.faults_seen |= names
+                    self.robot_ready = 'robot_disabled' not in names
 
     def hears_everything(self) -> bool:
         """Return True once joint states, commands and diagnostics came, the robot ready."""
