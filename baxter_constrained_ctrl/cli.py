@@ -204,6 +204,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
           f"{result['max_abs_difference_rad_s']:.3e} rad/s, rms "
           f"{result['rms_difference_rad_s']:.3e} rad/s (largest recorded command "
           f"{result['max_abs_recorded_rad_s']:.3f} rad/s)" + _skipped_line(result))
+    if result['runs'] > 1:
+        print(f"NOTE: the bag holds {result['runs']} runs (tracking began again after lost "
+              'joint states); the first one was replayed')
     if not result['complete']:
         print(f"WARNING: bag incomplete, replayed what could be read: {result['read_error']}")
     return 0 if result['complete'] else 1

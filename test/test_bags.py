@@ -10,7 +10,7 @@ import sys
 import time
 from types import SimpleNamespace
 
-from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
+from baxter_constrained_ctrl.bagtools.analysis import analyze_bag, run_starts, RunData
 from baxter_constrained_ctrl.bagtools.bagio import BagWriter, joint_state, read_bag, topics_for
 from baxter_constrained_ctrl.bagtools.recording import write_simulation_bag
 from baxter_constrained_ctrl.bagtools.replay import _halts, replay_bag
@@ -306,3 +306,22 @@ def test_replay_tells_a_halt_from_a_late_a_skipped_or_a_lost_period():
     # ... both skipped (an overrun): the first command went on acting
     assert _halts(data, [period(0.0, 0.1), period(0.006, 0.2, skipped=2.0)],
                   joints, T) == set()
+
+
+def test_runs_are_found_where_the_trajectory_time_goes_back():
+    ms = 1_000_000
+    states = {k * 10 * ms: (None, None) for k in range(10)}        # a state every 10 ms
+    # run 1 from the state at 0 (ages 0, 10, 20 ms), then lost states, run 2 from 60 ms
+    metrics = [(0, {'t_s': 0.0, 'start_state_age_ms': 0.0}),
+               (10 * ms, {'t_s': 0.01, 'start_state_age_ms': 10.0}),
+               (20 * ms, {'t_s': 0.02, 'start_state_age_ms': 20.0}),
+               (60 * ms, {'t_s': 0.0, 'start_state_age_ms': 0.0}),
+               (70 * ms, {'t_s': 0.01, 'start_state_age_ms': 10.0})]
+    data = RunData(states, [], [], metrics, [])
+    assert run_starts(data) == [(0, 0), (60 * ms, 60 * ms)]
+    # a simulation's periods all say age 0, its time only grows: one run
+    simulated = [(k * 10 * ms, {'t_s': k * 0.01, 'start_state_age_ms': 0.0}) for k in range(5)]
+    assert run_starts(RunData(states, [], [], simulated, [])) == [(0, 0)]
+    # recorded before the start state was: the run's first period's own state
+    old = [(k * 10 * ms, {'t_s': 0.02 + k * 0.01}) for k in range(3)]
+    assert run_starts(RunData(states, [], [], old, [])) == [(0, 0)]

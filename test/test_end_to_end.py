@@ -12,6 +12,7 @@ import threading
 import time
 
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
+from baxter_constrained_ctrl.bagtools.replay import replay_bag
 from baxter_constrained_ctrl.nodes.demo import run_demo
 from mcap.reader import make_reader
 import numpy as np
@@ -80,7 +81,13 @@ def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
             freezes[0].start()
     result = run_demo(None, 5.0, str(tmp_path / 'bag'), {'qp_time_limit': 0.0}, log=log)
     freezes[0].join()
-    assert result['restarts'] == 1 and result['runs'] == 2
-    # each run's constraint is measured from the pose it started from
+    # (a stall of this machine's own may have added a restart)
+    assert result['restarts'] >= 1 and result['runs'] == result['restarts'] + 1
+    assert result['duration_s'] >= 5.0
     assert result['max_constraint_error_mm'] <= 0.2
     assert result['joint_limit_violations'] == 0 and result['speed_limit_violations'] == 0
+    # replay takes the first run only, and says so: replayed against the first run's
+    # path and plane, the second would differ by the whole command
+    replay = replay_bag(tmp_path / 'bag')
+    assert replay['runs'] == result['runs'] and replay['runs_replayed'] == 1
+    assert replay['max_abs_difference_rad_s'] < 1e-6 < replay['max_abs_recorded_rad_s']

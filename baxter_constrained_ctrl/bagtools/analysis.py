@@ -177,26 +177,24 @@ def start_stamp(data: RunData, period: tuple[int, dict]) -> int:
     return min(data.states, key=lambda s: abs(s - wanted))
 
 
-def run_starts(data: RunData) -> list[int]:
+def run_starts(data: RunData) -> list[tuple[int, int]]:
     """
-    Return the stamps of the joint states each run of a recording started from, in order.
+    Return each run of a recording: its first period's stamp, its start state's stamp.
 
     A node that lost its joint states stops, and a new ``~/start`` begins a new run from
-    the pose the arm is in: its periods carry the new start (``start_state_age_ms``), a
-    jump after periods that were already under way (age > 0). Empty for a recording
-    without that metric; one run for a simulation's, whose periods all say 0.
+    the pose the arm is in: its trajectory time ``t_s`` goes back, and its periods carry
+    the new start state (``start_state_age_ms``; a recording without it: the run's first
+    period's own state).
     """
-    starts: list[int] = []
-    previous, under_way = None, False
+    starts: list[tuple[int, int]] = []
+    previous_t = None
     for stamp, m in data.metrics:
-        if 'start_state_age_ms' not in m:
+        if 't_s' not in m:
             continue
-        wanted = stamp - int(round(m['start_state_age_ms'] * 1e6))
-        if previous is None or (under_way and abs(wanted - previous) > STAMP_TOLERANCE_NS):
-            starts.append(start_stamp(data, (stamp, m)))
-            previous = wanted
-        under_way = m['start_state_age_ms'] > 0.0
-    return sorted(set(starts))
+        if previous_t is None or m['t_s'] < previous_t:
+            starts.append((stamp, start_stamp(data, (stamp, m))))
+        previous_t = m['t_s']
+    return starts
 
 
 def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
@@ -221,21 +219,28 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
     # the plane (line, point) of the start pose: the first state the node tracked from,
     # and for each later run (a ~/start after lost joint states) the state it started
     # from; the run's constraint_anchor decides whether the controller held it (section 9)
-    later = [s for s in run_starts(data) if s > stamps[0]] if stamps else []
-    starts: dict[int, object] = {}            # the stamp of the state each state's run began
-    run_of = {}
+    later = [s for _, s in run_starts(data)[1:] if s > stamps[0]] if stamps else []
+    starts: dict[int, object] = {}            # each run's start plane, by its key
+    run_of = {stamp: max((s for s in later if s <= stamp), default=stamps[0])
+              for stamp in stamps}
     for stamp in stamps:
-        run_of[stamp] = max((s for s in later if s <= stamp), default=stamps[0])
-    for stamp in stamps:
-        try:
-            key = run_of[stamp]
-            if key not in starts:           # the first run: its first state that evaluates
-                at = stamp if key == stamps[0] else key
+        key = run_of[stamp]
+        # the first run: its first state that evaluates; a later one: its start state,
+        # or else its first state that evaluates
+        for at in ((stamp,) if key == stamps[0] else (key, stamp)):
+            if key in starts:
+                break
+            try:
                 starts[key] = system.anchor_at(system.evaluate(states[at][0], gradients=False))
+            except SingularConfiguration:
+                continue
+        evaluations[stamp] = None                # singular, or no plane for its run yet
+        if key in starts:
             anchor = starts[key] if config.constraint_anchor == 'world' else None
-            evaluations[stamp] = system.evaluate(states[stamp][0], False, anchor)
-        except SingularConfiguration:
-            evaluations[stamp] = None
+            try:
+                evaluations[stamp] = system.evaluate(states[stamp][0], False, anchor)
+            except SingularConfiguration:
+                pass
     deviation = [float(np.abs(starts[run_of[s]].deviation_m(
         evaluations[s].constraint_position_m)).max())
         for s in stamps if evaluations[s] is not None]
@@ -297,7 +302,7 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
         'max_actual_constraint_velocity_mm_s': max(cv, default=0.0) * 1e3,
         'max_constraint_error_mm': max(deviation, default=0.0) * 1e3,
         'constraint_anchor': config.constraint_anchor,
-        'runs': 1 + len(later),
+        'runs': max(len(run_starts(data)), 1),
         'max_constraint_velocity_fd_mm_s': max(cv_fd, default=0.0) * 1e3,
         'joint_limit_violations': int(np.sum(np.any(
             (qs < arm.lower_limits_rad - 1e-9) | (qs > arm.upper_limits_rad + 1e-9), axis=1))),

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import collect, METRICS, read_records, run_config, start_stamp
+from .analysis import (collect, METRICS, read_records, run_config, run_starts,
+                       start_stamp)
 from ..errors import BagError, SingularConfiguration
 from ..factory import (build_constrained_arm, build_controller, build_trajectory,
                        constraint_anchor)
@@ -51,8 +52,11 @@ def replay_bag(bag: str | Path, config_file: str | None = None,
 def replay_run(data, config: ControllerConfig) -> dict:
     """Recompute every recorded period's command; return the max and RMS differences."""
     joints = list(config.joints)
+    starts = run_starts(data)
     tracking = [(stamp, m) for stamp, m in data.metrics
                 if all(f'theta_dot_{j}' in m for j in joints)]
+    if len(starts) > 1:     # tracking began again (lost joint states): the first run only
+        tracking = [(stamp, m) for stamp, m in tracking if stamp < starts[1][0]]
     periods = [(stamp, m) for stamp, m in tracking if stamp in data.states]
     if not periods:
         raise BagError(f'the recording holds no tracking period to replay: no {METRICS} '
@@ -99,6 +103,7 @@ def replay_run(data, config: ControllerConfig) -> dict:
         'max_abs_difference_rad_s': float(np.abs(difference).max()),
         'rms_difference_rad_s': float(np.sqrt((difference ** 2).mean())),
         'max_abs_recorded_rad_s': float(np.abs(np.array(recorded)).max()),
+        'runs': max(len(starts), 1), 'runs_replayed': 1,
     }
 
 

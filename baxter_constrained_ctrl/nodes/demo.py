@@ -29,6 +29,9 @@ DRAIN_S = 0.5
 POLL_S = 0.05
 MAX_RESTARTS = 2
 """Times the demo starts tracking again after the controller stopped on stale input."""
+RESTART_BLOCKERS = frozenset({'robot_disabled', 'other_commander', 'invalid_input',
+                              'start_failed', 'near_singularity'})
+"""A stop of tracking with one of these is not a lost joint state: the demo ends."""
 
 
 def _parameter_file(config_file: Path, duration_s: float | None,
@@ -120,8 +123,8 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
     The demo is the operator: when the controller stopped tracking because its joint
     states stopped coming (it then waits, idle, for a ~/start), the demo starts it again
     from the arm's pose once they are back, at most `MAX_RESTARTS` times, each with a
-    new deadline. Returns how many times it did; anything else that stops the run
-    raises `BaxterCtrlError`.
+    new deadline. Returns how many times it did; any other stop of tracking (a ~/stop,
+    `RESTART_BLOCKERS`) raises `BaxterCtrlError` with its faults.
     """
     from std_srvs.srv import Trigger
     started = time.monotonic()
@@ -129,8 +132,8 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
     last_report = started
     start_client = recorder.create_client(Trigger, '/controller_node/start')
     start_future = None               # a ~/start call not answered yet
-    asked = answered = tracking = False   # the first ~/start sent; answered; seen tracking
-    restarts = 0
+    asked = False                     # the first ~/start was sent
+    handled = restarts = 0            # stops of tracking dealt with; restarts made
     while time.monotonic() < deadline:
         time.sleep(POLL_S)
         for child in children:
@@ -143,24 +146,25 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
             if not response.success:
                 raise BaxterCtrlError(f'the controller refused to start: {response.message}')
             log(f'demo: {response.message}')
-            start_future, answered, tracking = None, True, False
+            start_future = None
         if recorder.finished:
             return restarts
-        if answered and not tracking and recorder.mode == 'tracking':
-            tracking = True
-            recorder.faults_seen.clear()                 # from here on: this run's faults
-        elif tracking and recorder.mode == 'idle' and 'stale_input' in recorder.faults_seen \
-                and not recorder.faults:                 # the joint states are back
+        if start_future is None and len(recorder.stops) > handled:
+            faults = recorder.stops[handled]
+            if faults & RESTART_BLOCKERS or 'stale_input' not in faults:
+                raise BaxterCtrlError('the controller stopped tracking' + (
+                    f' ({", ".join(sorted(faults))})' if faults else ' (~/stop)'))
             if restarts == MAX_RESTARTS:
                 raise BaxterCtrlError(f'the controller lost its joint states {restarts + 1} '
                                       'times (stale_input); the run was stopped')
-            restarts += 1
-            log(f'demo: the controller stopped on stale joint states (no joint state for '
-                f"longer than joint_state_timeout); starting it again from the arm's pose "
-                f'({restarts} of at most {MAX_RESTARTS})')
-            answered = tracking = False
-            start_future = start_client.call_async(Trigger.Request())
-            deadline = time.monotonic() + duration_s + STARTUP_TIMEOUT_S
+            if not recorder.faults:               # the joint states are back: start again
+                handled += 1
+                restarts += 1
+                log(f'demo: the controller stopped on stale joint states (no joint state '
+                    f"for longer than joint_state_timeout); starting it again from the arm's "
+                    f'pose ({restarts} of at most {MAX_RESTARTS})')
+                start_future = start_client.call_async(Trigger.Request())
+                deadline = time.monotonic() + duration_s + STARTUP_TIMEOUT_S
         if time.monotonic() - last_report > 5.0:
             last_report = time.monotonic()
             log(f'demo: {last_report - started:5.1f} s, {recorder.writer.count} messages '

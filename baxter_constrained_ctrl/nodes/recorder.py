@@ -42,7 +42,7 @@ class BagRecorder(Node):
         self.finished = False             # the controller reported mode 'done'
         self.mode = ''                    # the controller's mode in its last diagnostic
         self.faults: set[str] = set()        # the faults of the last diagnostic
-        self.faults_seen: set[str] = set()   # every fault named in a diagnostic so far
+        self.stops: list[set[str]] = []      # each change from tracking: its faults
         self.robot_ready = False          # the controller's last diagnostic: no robot_disabled
         self.heard: set[str] = set()
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
@@ -56,14 +56,14 @@ class BagRecorder(Node):
         for status in msg.status:
             if any(v.key == 'mode' and v.value == 'done' for v in status.values):
                 self.finished = True
-            for value in status.values:
-                if value.key == 'mode':
-                    self.mode = value.value
-                if value.key == 'faults':
-                    names = set(filter(None, value.value.split(',')))
-                    self.faults = names
-                    self.faults_seen |= names
-                    self.robot_ready = 'robot_disabled' not in names
+            values = {v.key: v.value for v in status.values}
+            if 'mode' not in values:
+                continue
+            names = set(filter(None, values.get('faults', '').split(',')))
+            if self.mode == 'tracking' and values['mode'] != 'tracking':
+                self.stops.append(names)
+            self.mode, self.faults = values['mode'], names
+            self.robot_ready = 'robot_disabled' not in names
 
     def hears_everything(self) -> bool:
         """Return True once joint states, commands and diagnostics came, the robot ready."""
