@@ -219,24 +219,29 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
     # the plane (line, point) of the start pose: the first state the node tracked from,
     # and for each later run (a ~/start after lost joint states) the state it started
     # from; the run's constraint_anchor decides whether the controller held it (section 9)
-    later = [s for _, s in run_starts(data)[1:] if s > stamps[0]] if stamps else []
-    starts: dict[int, object] = {}            # each run's start plane, by its key
+    runs = run_starts(data)
+    later = [s for _, s in runs[1:] if s > stamps[0]] if stamps else []
     run_of = {stamp: max((s for s in later if s <= stamp), default=stamps[0])
               for stamp in stamps}
-    for stamp in stamps:
-        key = run_of[stamp]
+    starts: dict[int, object] = {}            # each run's start plane, by its key
+
+    def plane_of(key: int, stamp: int):
         # the first run: its first state that evaluates; a later one: its start state,
-        # or else its first state that evaluates
-        for at in ((stamp,) if key == stamps[0] else (key, stamp)):
-            if key in starts:
-                break
-            try:
-                starts[key] = system.anchor_at(system.evaluate(states[at][0], gradients=False))
-            except SingularConfiguration:
-                continue
+        # or else its first state that evaluates (None: none has yet)
+        if key not in starts:
+            for at in ((stamp,) if key == stamps[0] else (key, stamp)):
+                try:
+                    starts[key] = system.anchor_at(system.evaluate(states[at][0], gradients=False))
+                    break
+                except SingularConfiguration:
+                    pass
+        return starts.get(key)
+
+    for stamp in stamps:
+        plane = plane_of(run_of[stamp], stamp)
         evaluations[stamp] = None                # singular, or no plane for its run yet
-        if key in starts:
-            anchor = starts[key] if config.constraint_anchor == 'world' else None
+        if plane is not None:
+            anchor = plane if config.constraint_anchor == 'world' else None
             try:
                 evaluations[stamp] = system.evaluate(states[stamp][0], False, anchor)
             except SingularConfiguration:
@@ -302,7 +307,7 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
         'max_actual_constraint_velocity_mm_s': max(cv, default=0.0) * 1e3,
         'max_constraint_error_mm': max(deviation, default=0.0) * 1e3,
         'constraint_anchor': config.constraint_anchor,
-        'runs': max(len(run_starts(data)), 1),
+        'runs': max(len(runs), 1),
         'max_constraint_velocity_fd_mm_s': max(cv_fd, default=0.0) * 1e3,
         'joint_limit_violations': int(np.sum(np.any(
             (qs < arm.lower_limits_rad - 1e-9) | (qs > arm.upper_limits_rad + 1e-9), axis=1))),

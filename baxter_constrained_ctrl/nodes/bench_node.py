@@ -203,7 +203,7 @@ def _result(metrics: _Columns, first: int, last: int, arrivals: np.ndarray, floo
     result['scheduling'] = scheduling
     result['late_share_over_floor'] = result['late_share'] / max(
         result['floor']['late_share'], 1.0 / max(result['floor']['periods'], 1))
-    if None not in rss[:1] and len(rss) > 1:
+    if rss[0] is not None and len(rss) > 1:
         result['controller_rss_mb'] = {'start': rss[0], 'middle': rss[len(rss) // 2],
                                        'end': rss[-1], 'max': max(rss)}
     if faults[0] is not None and faults[1] is not None:

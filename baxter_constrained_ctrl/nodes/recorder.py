@@ -54,11 +54,10 @@ class BagRecorder(Node):
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if any(v.key == 'mode' and v.value == 'done' for v in status.values):
-                self.finished = True
             values = {v.key: v.value for v in status.values}
             if 'mode' not in values:
                 continue
+            self.finished |= values['mode'] == 'done'
             names = set(filter(None, values.get('faults', '').split(',')))
             if self.mode == 'tracking' and values['mode'] != 'tracking':
                 self.stops.append(names)
