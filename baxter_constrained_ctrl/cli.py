@@ -22,8 +22,9 @@ from typing import Callable
 import numpy as np
 
 from .errors import BaxterCtrlError, InvalidInput
+from .interface import COMMAND_TYPES, PLANTS, SIMULATION_PLANTS, SYNCHRONOUS
 from .outputs import check_output_directory, check_output_file
-from .params import COMMAND_TYPES, ControllerConfig, load_config, parse_overrides, SPECS
+from .params import ControllerConfig, load_config, parse_overrides, SPECS
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -82,7 +83,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     config = _config(args)
     control_steps(config)
     progress = _progress_bar('simulate') if sys.stderr.isatty() else None
-    if args.plant == 'synchronous':
+    if args.plant == SYNCHRONOUS:
         report = simulate(config, keep_records=bool(args.bag), progress=progress)
     else:
         from .offline.closed_loop import simulate_plant
@@ -358,8 +359,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--controller', choices=('closed_form', 'qp', 'sqp'))
     p.add_argument('--json', metavar='FILE', help="write the report as JSON ('-': stdout)")
     p.add_argument('--bag', metavar='DIR', help='also record the run as a rosbag2 MCAP bag')
-    p.add_argument('--plant', choices=('synchronous', 'kinematic', 'dynamic'),
-                   default='synchronous', help="synchronous: the paper's theta += theta_dot "
+    p.add_argument('--plant', choices=SIMULATION_PLANTS,
+                   default=SYNCHRONOUS, help="synchronous: the paper's theta += theta_dot "
                    'T; kinematic / dynamic: the live loop against a plant on its own clock')
     _add_config_options(p)
     _add_timing_options(p)
@@ -370,7 +371,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--controllers', default='closed_form,qp')
     p.add_argument('--configs', default='controller.yaml,paper.yaml',
                    help="parameter files (names in the package's config/ or paths)")
-    p.add_argument('--plants', default='synchronous,kinematic,dynamic')
+    p.add_argument('--plants', default=','.join(SIMULATION_PLANTS))
     p.add_argument('--jobs', type=_positive_int, default=os.cpu_count() or 1,
                    help='parallel processes (default: cores)')
     p.add_argument('--json', metavar='FILE', help="write the rows as JSON ('-': stdout)")
@@ -411,7 +412,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--command-type', choices=COMMAND_TYPES,
                    help="the command interface of both nodes (default: the file's); "
                    "baxter_joint_command is a real Baxter's JointCommand")
-    p.add_argument('--plant', choices=('kinematic', 'dynamic'),
+    p.add_argument('--plant', choices=PLANTS,
                    help="the mock's arm: kinematic integrator or MuJoCo with Baxter's "
                    "servo (default: the file's, else kinematic)")
     p.add_argument('--set', action='append', metavar='KEY=VALUE',

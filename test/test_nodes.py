@@ -28,7 +28,7 @@ def test_shuffled_full_baxter_joint_state_is_matched_by_name(ros):
     node = make(controller='closed_form', constraint_anchor='body')
     probe.spin(1.0, probe.publish)
     assert node.loop.mode == 'tracking'
-    np.testing.assert_allclose(node.loop._input.q, THETA0)
+    np.testing.assert_allclose(node.loop.gate.latest.q, THETA0)
     moving = [c for _, c in probe.commands if np.abs(c).max() > 0]
     assert moving, 'the controller never commanded a motion'
     assert all(c.size == 7 and np.all(np.isfinite(c)) for _, c in probe.commands)
@@ -46,7 +46,7 @@ def test_bad_parameter_at_run_time_is_refused_and_the_old_value_kept(ros):
     assert node.get_parameter('alpha').value == 0.5
     assert node.loop.config.alpha == 0.5
     assert node.set_parameters([Parameter('alpha', value=0.9)])[0].successful
-    assert node.loop.config.alpha == 0.9 and node.loop._controller.gains.alpha == 0.9
+    assert node.loop.config.alpha == 0.9 and node.loop.controller.gains.alpha == 0.9
     assert node.set_parameters([Parameter('controller', value='closed_form')])[0].successful
     assert node.loop.controller_name == 'closed_form'
 

@@ -320,7 +320,7 @@ def test_mock_killed_and_restarted_the_controller_resumes_without_a_jump(ros, ca
         assert node.loop.mode == 'tracking'
         # the start that resumed: read now, since a later stall on a loaded machine may
         # (rightly) re-anchor at wherever the arm has moved to by then
-        resumed_from = node.loop._trajectory.sample(0).position_m
+        resumed_from = node.loop.trajectory.sample(0).position_m
         probe.spin(1.0)
         np.testing.assert_allclose(resumed_from,
                                    build_constrained_arm(node.loop.config)

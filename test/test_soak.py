@@ -10,7 +10,7 @@ duration [s] (to try the test itself, not to measure).
 import os
 
 from baxter_constrained_ctrl.nodes.bench_node import bench_node
-from baxter_constrained_ctrl.runtime.mock_params import MOCK_SPECS
+from baxter_constrained_ctrl.params import MOCK_SPECS
 import pytest
 
 RATE_HZ = 500.0

@@ -18,22 +18,23 @@ from typing import Iterable
 
 import numpy as np
 
-from .bagio import check_bag_directory, CONTROLLER, read_bag
+from .bagio import check_bag_directory, read_bag
 from ..errors import BagError, BaxterCtrlError, SingularConfiguration
 from ..factory import build_constrained_arm
-from ..params import ControllerConfig, load_config, NODE_NAME, read_node_parameters
+from ..interface import (COMMAND_MESSAGES, CONTROLLER_NODE, DESIRED_TOPIC, JOINT_STATE_TOPIC,
+                         METRICS_TOPIC, private_name, TOOL_TOPIC, VELOCITY_COMMAND_TOPIC,
+                         VELOCITY_MODE)
+from ..params import ControllerConfig, load_config, read_node_parameters
 
-JOINT_STATES = '/robot/joint_states'
-COMMANDS = '/right_arm_velocity_controller/commands'
-DESIRED = f'{CONTROLLER}/desired_tool_position'
-ACTUAL = f'{CONTROLLER}/tool_position'
-METRICS = f'{CONTROLLER}/metrics'
+DESIRED = private_name(DESIRED_TOPIC)
+ACTUAL = private_name(TOOL_TOPIC)
+METRICS = private_name(METRICS_TOPIC)
 SETTLE_S = 1.0
 """Errors are also reported from this long after the first tracked sample on [s]."""
-VELOCITY_MODE = 2
-"""``baxter_core_msgs/JointCommand.VELOCITY_MODE``: the only mode read as velocities."""
 STAMP_TOLERANCE_NS = 500_000
 """A tool position or metrics stamp names the joint state nearest to it within this [ns]."""
+COMMAND_TYPE_OF = {message: kind for kind, message in COMMAND_MESSAGES.items()}
+"""The ``command_type`` of each command message type."""
 
 
 def _stamp_ns(msg) -> int:
@@ -59,12 +60,12 @@ class RunData:
     commands: list[tuple[int, np.ndarray]]  # receive time
     skipped: dict[str, int] = field(default_factory=dict)   # what was left out, and why
     topics: dict[str, int] = field(default_factory=dict)    # messages read per topic
-    joint_state_topic: str = JOINT_STATES
+    joint_state_topic: str = JOINT_STATE_TOPIC
     joints: tuple[str, ...] = ()
 
 
-def collect(messages: Iterable, joints: list[str], joint_state_topic: str = JOINT_STATES,
-            command_topic: str = COMMANDS) -> RunData:
+def collect(messages: Iterable, joints: list[str], joint_state_topic: str = JOINT_STATE_TOPIC,
+            command_topic: str = VELOCITY_COMMAND_TOPIC) -> RunData:
     """
     Sort ``(topic, msg, t_ns)`` records into a `RunData`.
 
@@ -109,18 +110,21 @@ def collect(messages: Iterable, joints: list[str], joint_state_topic: str = JOIN
 
 
 def _command_velocities(msg, joints) -> np.ndarray | None:
-    if hasattr(msg, 'data'):                  # std_msgs/Float64MultiArray, in joints order
+    """Return a command message's joint velocities in ``joints`` order, None if it has none."""
+    command_type = COMMAND_TYPE_OF.get(getattr(msg, '__msgtype__', ''))
+    if command_type == 'float64_array':          # in the joints order
         return np.asarray(msg.data, float)
-    if hasattr(msg, 'names'):                 # baxter_core_msgs/JointCommand, velocity mode
-        names = list(msg.names)
-        if msg.mode != VELOCITY_MODE or len(msg.command) != len(names) or \
-                not all(j in names for j in joints):
+    if command_type == 'baxter_joint_command':   # velocity mode, names in any order
+        names, velocities = list(msg.names), msg.command
+        if msg.mode != VELOCITY_MODE:
             return None
-        return np.asarray(msg.command, float)[[names.index(j) for j in joints]]
-    names = list(msg.name)                    # sensor_msgs/JointState: names + velocities
-    if len(msg.velocity) != len(names) or not all(j in names for j in joints):
+    elif command_type == 'joint_state':          # names + velocities
+        names, velocities = list(msg.name), msg.velocity
+    else:
         return None
-    return np.asarray(msg.velocity, float)[[names.index(j) for j in joints]]
+    if len(velocities) != len(names) or not all(j in names for j in joints):
+        return None
+    return np.asarray(velocities, float)[[names.index(j) for j in joints]]
 
 
 def _nearest_states(state_stamps: np.ndarray, stamps: list[int]) -> list[int | None]:
@@ -358,7 +362,7 @@ def run_config(path: str | Path, config_file: str | None = None) -> ControllerCo
                        'with --config FILE')
     config = load_config(recorded)
     # a run recorded before these parameters existed ran the paper's behaviour
-    keys = read_node_parameters(recorded, NODE_NAME)
+    keys = read_node_parameters(recorded, CONTROLLER_NODE)
     return config.with_values(**{k: v for k, v in BEFORE_SECTION_9.items() if k not in keys})
 
 

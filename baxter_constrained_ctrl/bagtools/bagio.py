@@ -22,7 +22,8 @@ from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterEr
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 from ..errors import BagError
-from ..params import COMMAND_TOPICS, SPECS
+from ..interface import (BASE_FRAME, COMMAND_MESSAGES, COMMAND_TOPICS, JOINT_STATE_TOPIC,
+                         ROBOT_DESCRIPTION_TOPIC, TOPIC_TYPES)
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 BAXTER_MESSAGES = {
@@ -39,25 +40,6 @@ BAXTER_MESSAGES = {
 """Rethink's two messages (interfaces/baxter_core_msgs), which the Jazzy typestore lacks."""
 for _name, _text in BAXTER_MESSAGES.items():
     TYPESTORE.register(get_types_from_msg(_text, _name))
-CONTROLLER = '/controller_node'
-COMMAND_DEFAULT_TOPICS = tuple(COMMAND_TOPICS.values())
-TOPICS: dict[str, str] = {
-    '/robot/joint_states': 'sensor_msgs/msg/JointState',
-    '/right_arm_velocity_controller/commands': 'std_msgs/msg/Float64MultiArray',
-    '/robot/limb/right/joint_command': 'baxter_core_msgs/msg/JointCommand',
-    '/robot/state': 'baxter_core_msgs/msg/AssemblyState',
-    f'{CONTROLLER}/desired_tool_position': 'geometry_msgs/msg/PointStamped',
-    f'{CONTROLLER}/tool_position': 'geometry_msgs/msg/PointStamped',
-    f'{CONTROLLER}/metrics': 'sensor_msgs/msg/JointState',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-    '/robot_description': 'std_msgs/msg/String',
-    f'{CONTROLLER}/markers': 'visualization_msgs/msg/MarkerArray',
-}
-"""Every topic a run records with the default topic names, with its type."""
-COMMAND_MESSAGES = {'float64_array': 'std_msgs/msg/Float64MultiArray',
-                    'joint_state': 'sensor_msgs/msg/JointState',
-                    'baxter_joint_command': 'baxter_core_msgs/msg/JointCommand'}
-"""The message type of each ``command_type``."""
 
 
 def topics_for(config) -> dict[str, str]:
@@ -65,16 +47,17 @@ def topics_for(config) -> dict[str, str]:
     Return every topic a run with ``config`` records, with its type: the one owner.
 
     The joint-state and command topics are the run's own (remapped by its parameters),
-    the command in the type its ``command_type`` publishes; the rest as in `TOPICS`.
+    the command in the type its ``command_type`` publishes; the rest as in
+    `interface.TOPIC_TYPES`.
     """
-    defaults = (SPECS['joint_state_topic'].default, *COMMAND_DEFAULT_TOPICS)
-    topics = {topic: kind for topic, kind in TOPICS.items() if topic not in defaults}
+    defaults = (JOINT_STATE_TOPIC, *COMMAND_TOPICS.values())
+    topics = {topic: kind for topic, kind in TOPIC_TYPES.items() if topic not in defaults}
     topics[config.joint_state_topic] = 'sensor_msgs/msg/JointState'
     topics[config.resolved_command_topic] = COMMAND_MESSAGES[config.command_type]
     return topics
 
 
-LATCHED_TOPICS = frozenset({'/robot_description', '/tf_static'})
+LATCHED_TOPICS = frozenset({ROBOT_DESCRIPTION_TOPIC, '/tf_static'})
 """Topics published once, transient local: a late subscriber (or a bag player) gets them."""
 
 _INFINITE = QosTime(sec=9223372036, nsec=854775807)
@@ -96,7 +79,9 @@ LIVE_CHUNK_S = 0.5
 
 class BagWriter:
     """
-    Write CDR messages of `TOPICS` to a new rosbag2 MCAP directory; close() finalises.
+    Write CDR messages of `interface.TOPIC_TYPES` to a new rosbag2 MCAP directory.
+
+    close() finalises.
 
     rosbags keeps a chunk in memory until it holds 1 MiB (about 10 s of a demo), so a
     recording that is killed leaves nothing readable. With ``chunk_s`` the chunk is
@@ -119,7 +104,7 @@ class BagWriter:
             topic: self._writer.add_connection(topic, msgtype, typestore=TYPESTORE,
                                                offered_qos_profiles=[qos(
                                                    latched=topic in LATCHED_TOPICS)])
-            for topic, msgtype in (topics or TOPICS).items()}
+            for topic, msgtype in (topics or TOPIC_TYPES).items()}
         self.count = 0
         self._closed = False
         self._chunk_ns = None if chunk_s is None else int(chunk_s * 1e9)
@@ -264,7 +249,7 @@ def joint_state(t_ns: int, names, position=(), velocity=()):
         velocity=np.asarray(velocity, float), effort=np.zeros(0))
 
 
-def point_stamped(t_ns: int, p, frame: str = 'right_arm_mount'):
+def point_stamped(t_ns: int, p, frame: str = BASE_FRAME):
     """Build a geometry_msgs/PointStamped of the typestore."""
     Point = TYPESTORE.types['geometry_msgs/msg/Point']
     return TYPESTORE.types['geometry_msgs/msg/PointStamped'](

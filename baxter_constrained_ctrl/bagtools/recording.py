@@ -13,10 +13,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .bagio import (BagWriter, CONTROLLER, float64_array, joint_state, point_stamped, topics_for,
+from .bagio import (BagWriter, float64_array, joint_state, point_stamped, topics_for,
                     TYPESTORE)
-from ..offline.simulation import RunReport
-from ..params import ControllerConfig, NODE_NAME
+from ..interface import (CONTROLLER_NODE, DESIRED_TOPIC, DIAGNOSTICS_TOPIC, METRICS_TOPIC,
+                         private_name, TOOL_TOPIC)
+from ..params import ControllerConfig
+from ..report import RunReport
 from ..runtime.metrics import period_metrics
 
 EPOCH_NS = 1_700_000_000 * 1_000_000_000
@@ -25,7 +27,7 @@ EPOCH_NS = 1_700_000_000 * 1_000_000_000
 
 def write_parameters(bag: str | Path, config: ControllerConfig) -> None:
     """Store the run's settings as ``parameters.yaml`` in the bag directory."""
-    document = {NODE_NAME: {'ros__parameters': config.as_dict()}}
+    document = {CONTROLLER_NODE: {'ros__parameters': config.as_dict()}}
     (Path(bag) / 'parameters.yaml').write_text(yaml.safe_dump(document))
 
 
@@ -44,17 +46,17 @@ def write_simulation_bag(bag: str | Path, config: ControllerConfig, report: RunR
                                  joint_state(t_ns, joints, record.q, record.theta_dot))
             writer.write_message(commands, t_ns,
                                  float64_array(record.theta_dot))
-            writer.write_message(f'{CONTROLLER}/desired_tool_position', t_ns,
+            writer.write_message(private_name(DESIRED_TOPIC), t_ns,
                                  point_stamped(t_ns, record.p_d))
-            writer.write_message(f'{CONTROLLER}/tool_position', t_ns,
+            writer.write_message(private_name(TOOL_TOPIC), t_ns,
                                  point_stamped(t_ns, record.p))
             metrics = period_metrics(record.w_M, record.w_C, record.constraint_velocity,
                                      record.p_d - record.p, record.step_time_s, 0.0, record.t,
                                      config.alpha, fallbacks, joints, record.theta_dot)
-            writer.write_message(f'{CONTROLLER}/metrics', t_ns,
+            writer.write_message(private_name(METRICS_TOPIC), t_ns,
                                  joint_state(t_ns, list(metrics), list(metrics.values())))
             if record is report.records[-1] or round(record.t / config.dt_s) % 100 == 0:
-                writer.write_message('/diagnostics', t_ns, _diagnostic(t_ns, record.status))
+                writer.write_message(DIAGNOSTICS_TOPIC, t_ns, _diagnostic(t_ns, record.status))
 
 
 def _diagnostic(t_ns: int, status: str):

@@ -22,8 +22,10 @@ from .analysis import (collect, METRICS, read_records, run_config, run_starts,
 from ..errors import BagError, SingularConfiguration
 from ..factory import (build_constrained_arm, build_controller, build_trajectory,
                        constraint_anchor)
+from ..interface import Metric, theta_dot_metrics
 from ..params import ControllerConfig, load_config
-from ..runtime.prediction import CommandHistory, predict
+from ..runtime.period import acting_latency_s, compute_period
+from ..runtime.prediction import CommandHistory
 
 
 def replay_bag(bag: str | Path, config_file: str | None = None,
@@ -54,7 +56,7 @@ def replay_run(data, config: ControllerConfig) -> dict:
     joints = list(config.joints)
     starts = run_starts(data)
     tracking = [(stamp, m) for stamp, m in data.metrics
-                if all(f'theta_dot_{j}' in m for j in joints)]
+                if all(name in m for name in theta_dot_metrics(joints))]
     if len(starts) > 1:     # tracking began again (lost joint states): the first run only
         tracking = [(stamp, m) for stamp, m in tracking if stamp < starts[1][0]]
     periods = [(stamp, m) for stamp, m in tracking if stamp in data.states]
@@ -66,37 +68,36 @@ def replay_run(data, config: ControllerConfig) -> dict:
     controller = build_controller(config, system)
     # the pose tracking started from: the trajectory's p0 and the anchor are its
     start = system.evaluate(data.states[start_stamp(data, periods[0])][0], False)
-    if 'start_state_age_ms' in periods[0][1]:
+    if Metric.START_STATE_AGE_MS in periods[0][1]:
         p0 = start.tool_position_m
     else:      # recorded before the start state was: the first desired position less
         offsets = build_trajectory(config, np.zeros(3))   # its offset then
-        p0 = data.desired[0][1] - offsets.sample(periods[0][1]['t_s']).position_m
+        p0 = data.desired[0][1] - offsets.sample(periods[0][1][Metric.T_S]).position_m
     anchor = constraint_anchor(config, system, start)
     controller.start(system.evaluate(start.q, controller.needs_gradients),
                      build_trajectory(config, p0))
     recorded, replayed = [], []
     T = config.dt_s
-    latency = config.command_latency if config.delay_compensation else 0.0
+    latency = acting_latency_s(config)
     history = CommandHistory.for_config(config)
     halts = _halts(data, tracking, joints, T)
     for k, (stamp, m) in enumerate(tracking):
         if k in halts:                      # zeros from the first halted period on
-            history.record(tracking[k - 1][1]['t_s'] + T + latency, None)
+            history.record(tracking[k - 1][1][Metric.T_S] + T + latency, None)
         # section 11, as the live loop did: the lag it predicted over is in the metrics
-        lag = m.get('prediction_lag_ms', 0.0) * 1e-3 if config.delay_compensation else 0.0
-        acting = m['t_s'] + latency
+        lag = m.get(Metric.PREDICTION_LAG_MS, 0.0) * 1e-3 if config.delay_compensation else 0.0
         executed = _executed(m, joints)          # what the arm got
         if stamp in data.states:                 # else its joint state was not recorded
-            q_hat = predict(data.states[stamp][0],
-                            history.displacement(acting - lag, acting), system.arm)
             try:
-                evaluation = system.evaluate(q_hat, controller.needs_gradients, anchor)
+                outcome = compute_period(system, controller, history, anchor,
+                                         data.states[stamp][0], clock_s=m[Metric.T_S],
+                                         t_s=m[Metric.T_S], lag_s=lag, latency_s=latency)
             except SingularConfiguration:
-                evaluation = None
-            if evaluation is not None:
-                replayed.append(controller.compute(evaluation, acting).theta_dot)
+                outcome = None
+            if outcome is not None:
+                replayed.append(outcome.command.theta_dot)
                 recorded.append(executed)
-        history.record(acting, executed)
+        history.record(m[Metric.T_S] + latency, executed)
     difference = np.array(replayed) - np.array(recorded)
     return {
         'periods': len(replayed), 'controller': controller.name, 'alpha': config.alpha,
@@ -109,7 +110,7 @@ def replay_run(data, config: ControllerConfig) -> dict:
 
 def _executed(m: dict, joints: list[str]) -> np.ndarray:
     """Return the command a period published, from its metrics [rad/s]."""
-    return np.array([m[f'theta_dot_{j}'] for j in joints])
+    return np.array([m[name] for name in theta_dot_metrics(joints)])
 
 
 def _halts(data, tracking: list[tuple[int, dict]], joints: list[str], T: float) -> set[int]:
@@ -128,7 +129,7 @@ def _halts(data, tracking: list[tuple[int, dict]], joints: list[str], T: float) 
     zeros = [t_ns for t_ns, command in data.commands if not np.any(command)]
 
     def scheduled(m: dict) -> float:
-        return m['t_s'] - m.get('period_lateness_ms', 0.0) * 1e-3
+        return m[Metric.T_S] - m.get(Metric.PERIOD_LATENESS_MS, 0.0) * 1e-3
 
     halts = set()
     for k in range(1, len(tracking)):
@@ -141,6 +142,7 @@ def _halts(data, tracking: list[tuple[int, dict]], joints: list[str], T: float) 
                 halts.add(k)
             continue
         missing = round((scheduled(after) - scheduled(before)) / T) - 1
-        if missing > after.get('skipped_periods', 0.0) - before.get('skipped_periods', 0.0):
+        skipped = Metric.SKIPPED_PERIODS
+        if missing > after.get(skipped, 0.0) - before.get(skipped, 0.0):
             halts.add(k)
     return halts

@@ -29,12 +29,12 @@ import yaml
 
 from .processes import NODES, start_node, stop_node
 from ..errors import BaxterCtrlError
+from ..interface import CONTROLLER_NODE, METRICS_TOPIC, MOCK_NODE, private_name
 from ..offline.live_timing import (arrival_gaps, first_periods, floor_summary,
                                    format_node_bench, METRIC_KEYS, summarize)
-from ..params import load_config, NODE_NAME, read_node_parameters, SPECS
+from ..params import load_config, SPECS, two_node_parameters
 from ..resources import config_path
 from ..runtime import realtime
-from ..runtime.mock_params import MOCK_NODE_NAME
 
 __all__ = ['bench_node', 'format_node_bench']
 
@@ -73,21 +73,17 @@ def _parameter_document(config_file: Path, controller_name: str, rate_hz: float,
                         duration_s: float, mock_rate_hz: float,
                         rt: bool | None) -> tuple[dict, dict]:
     """Return the parameter file of both nodes and the controller's section in it."""
-    document = yaml.safe_load(config_file.read_text()) or {}
-    controller = dict(read_node_parameters(config_file, NODE_NAME))
-    controller.update(controller=controller_name, rate_hz=float(rate_hz), autostart=True,
-                      trajectory='figure8', duration=float(duration_s) + 5.0)
+    document, config = two_node_parameters(
+        config_file, {'controller': controller_name, 'rate_hz': float(rate_hz),
+                      'autostart': True, 'trajectory': 'figure8',
+                      'duration': float(duration_s) + 5.0},
+        {'publish_rate_hz': float(mock_rate_hz)})
     if rt is not None:
-        priority = controller.get('thread_priority') or SPECS['thread_priority'].default
-        controller['thread_priority'] = int(priority) if rt else 0
-    config = load_config(None, controller)
-    document[NODE_NAME] = {'ros__parameters': controller}
-    mock = dict((document.get(MOCK_NODE_NAME) or {}).get('ros__parameters') or {})
-    mock.update(publish_rate_hz=float(mock_rate_hz), command_type=config.command_type,
-                command_topic=config.resolved_command_topic)
+        priority = (config.thread_priority or SPECS['thread_priority'].default) if rt else 0
+        config = config.with_values(thread_priority=int(priority))
+        document[CONTROLLER_NODE]['ros__parameters']['thread_priority'] = int(priority)
     if rt is False:                   # --rt leaves the mock as its file says (normal by
-        mock['thread_priority'] = 0   # default: a robot is another computer, README)
-    document[MOCK_NODE_NAME] = {'ros__parameters': mock}
+        document[MOCK_NODE]['ros__parameters']['thread_priority'] = 0    # default: README)
     return document, dict(config.values)
 
 
@@ -119,11 +115,8 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
-    from baxter_core_msgs.msg import JointCommand
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
-    command_msg = {'float64_array': Float64MultiArray, 'joint_state': JointState,
-                   'baxter_joint_command': JointCommand}
+    from .messages import command_message
 
     config_file = Path(config_file) if config_file else config_path('controller')
     document, values = _parameter_document(config_file, controller, rate_hz, duration_s,
@@ -135,8 +128,8 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
         # no rclpy signal handlers: Ctrl-C / SIGTERM reach our finally with the context alive
         rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node('baxter_ctrl_bench')
-        node.create_subscription(JointState, '/controller_node/metrics', metrics.add, 1000)
-        node.create_subscription(command_msg[values['command_type']],
+        node.create_subscription(JointState, private_name(METRICS_TOPIC), metrics.add, 1000)
+        node.create_subscription(command_message(values['command_type']),
                                  load_config(None, values).resolved_command_topic,
                                  lambda _: arrivals.append(time.monotonic()), 1000, raw=True)
         executor = EventsExecutor(context=node.context)      # a tenth of the Python one
@@ -151,7 +144,7 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
         children, floor = [], None
         try:
             children += [start_node(name, params, dict(os.environ)) for name in NODES]
-            pid = children[NODES.index('controller_node')].pid
+            pid = children[NODES.index(CONTROLLER_NODE)].pid
             deadline = time.monotonic() + 30.0
             while metrics.count < WARM_UP_PERIODS and time.monotonic() < deadline:
                 time.sleep(0.05)
@@ -169,7 +162,7 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
             last, last_arrival = metrics.count, len(arrivals)
             faults_end, cpu_end = _faults(pid), _cpu(ours)
             scheduling = {'controller': _policy(pid),
-                          'mock': _policy(children[NODES.index('mock_baxter')].pid)}
+                          'mock': _policy(children[NODES.index(MOCK_NODE)].pid)}
             floor_out, _ = floor.communicate(timeout=duration_s + 30.0)
         finally:
             if floor is not None and floor.poll() is None:

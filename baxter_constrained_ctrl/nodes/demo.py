@@ -20,9 +20,8 @@ import yaml
 
 from .processes import NODES, start_node, stop_node
 from ..errors import BaxterCtrlError
-from ..params import ControllerConfig, load_config, NODE_NAME, read_node_parameters
+from ..params import ControllerConfig, two_node_parameters
 from ..resources import config_path
-from ..runtime.mock_params import MOCK_NODE_NAME
 
 STARTUP_TIMEOUT_S = 30.0
 DRAIN_S = 0.5
@@ -40,25 +39,13 @@ def _parameter_file(config_file: Path, duration_s: float | None,
     """
     Return the parameter file both nodes get (its text) and the controller's settings.
 
-    It is ``config_file`` with the demo's overrides.
-
-    The mock is given the controller's command interface (``command_type``, the topic)
-    and ``mock_overrides`` (e.g. ``plant``).
+    It is ``config_file`` with the demo's overrides (`params.two_node_parameters`); the
+    controller starts once the recorder hears everything, not by itself.
     """
-    document = yaml.safe_load(config_file.read_text()) or {}
-    controller = {**read_node_parameters(config_file, NODE_NAME), **(overrides or {})}
-    controller['autostart'] = False       # started once the recorder hears everything
+    overrides = {**(overrides or {}), 'autostart': False}
     if duration_s is not None:
-        controller['duration'] = float(duration_s)
-    config = load_config(None, controller)           # refuse a bad file before starting
-    for name in overrides or {}:                     # as the schema typed them: the node
-        value = config.values[name]                  # refuses 0 for a double (ROS 2)
-        controller[name] = list(value) if isinstance(value, tuple) else value
-    document[NODE_NAME] = {'ros__parameters': controller}
-    mock = dict((document.get(MOCK_NODE_NAME) or {}).get('ros__parameters') or {})
-    mock.update(command_type=config.command_type, command_topic=config.resolved_command_topic,
-                **(mock_overrides or {}))
-    document[MOCK_NODE_NAME] = {'ros__parameters': mock}
+        overrides['duration'] = float(duration_s)
+    document, config = two_node_parameters(config_file, overrides, mock_overrides)
     return yaml.safe_dump(document), config
 
 

@@ -32,13 +32,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, UInt16
 
+from .messages import command_message
 from .ros_common import declare_all, LATCHED, run_node, spin_until_stopped
 from ..errors import BaxterCtrlError, InvalidInput
+from ..interface import command_topic_for, MOCK_NODE
 from ..model.kinematics import ARM_JOINTS, ArmModel
-from ..params import command_topic_for, validate
+from ..params import MOCK_PARAMETERS, MOCK_SPECS, validate
 from ..runtime.baxter_robot import MAX_JOINT_STATE_RATE_HZ, values_by_name
 from ..runtime.mock_arm import BAXTER_JOINTS
-from ..runtime.mock_params import MOCK_PARAMETERS, MOCK_SPECS
 from ..runtime.plants import build_plant
 
 
@@ -46,7 +47,7 @@ class MockBaxter(Node):
     """Thin shell around a plant (`MockArm` or `DynamicArm`, `build_plant`)."""
 
     def __init__(self, **kwargs) -> None:
-        super().__init__('mock_baxter', **kwargs)
+        super().__init__(MOCK_NODE, **kwargs)
         p = declare_all(self, MOCK_PARAMETERS)
         self.params = p
         self.arm = build_plant(p['plant'], ArmModel(), np.array(p['initial_joint_positions']),
@@ -60,12 +61,10 @@ class MockBaxter(Node):
         self.index = [BAXTER_JOINTS.index(j) for j in ARM_JOINTS]
         self.state_pub = self.create_publisher(JointState, p['joint_state_topic'], 10)
         topic = command_topic_for(p['command_type'], p['command_topic'])
-        if p['command_type'] == 'baxter_joint_command':
-            self.create_subscription(JointCommand, topic, self._on_baxter_command, 10)
-        elif p['command_type'] == 'joint_state':
-            self.create_subscription(JointState, topic, self._on_joint_command, 10)
-        else:
-            self.create_subscription(Float64MultiArray, topic, self._on_command, 10)
+        on_command = {'baxter_joint_command': self._on_baxter_command,
+                      'joint_state': self._on_joint_command,
+                      'float64_array': self._on_command}[p['command_type']]
+        self.create_subscription(command_message(p['command_type']), topic, on_command, 10)
         self.create_subscription(Float64, p['command_timeout_topic'], self._on_command_timeout,
                                  LATCHED)
         self.create_subscription(UInt16, p['joint_state_rate_topic'], self._on_joint_state_rate,
@@ -184,7 +183,7 @@ class MockBaxter(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Run the mock until Ctrl-C or SIGTERM."""
-    return run_node('mock_baxter', __doc__.strip().split('\n\n')[0], MOCK_PARAMETERS,
+    return run_node(MOCK_NODE, __doc__.strip().split('\n\n')[0], MOCK_PARAMETERS,
                     MockBaxter, (), argv=argv,
                     spin=lambda node: spin_until_stopped(node, node.params['executor'],
                                                          realtime=node.params),

@@ -8,7 +8,10 @@ import signal
 import subprocess
 import sys
 
-NODES = ('mock_baxter', 'controller_node')
+from ..interface import CONTROLLER_NODE, MOCK_NODE
+
+NODES = (MOCK_NODE, CONTROLLER_NODE)
+"""The nodes of a run, in the order they start."""
 STOP_TIMEOUT_S = 10.0
 
 

@@ -1,5 +1,5 @@
 """
-A bag recorder node: every topic of `bagio.TOPICS`, serialised bytes as received.
+A bag recorder node: every topic of `interface.TOPIC_TYPES`, serialised bytes as received.
 
 It subscribes with ``raw=True``, so messages go to the bag exactly as they crossed DDS
 (CDR), stamped with the receive time, as ``ros2 bag record`` does.
@@ -16,7 +16,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from visualization_msgs.msg import MarkerArray
 
-from ..bagtools.bagio import BagWriter, LATCHED_TOPICS, TOPICS
+from ..bagtools.bagio import BagWriter, LATCHED_TOPICS
+from ..interface import (DIAGNOSTICS_TOPIC, JOINT_STATE_TOPIC, TOPIC_TYPES,
+                         VELOCITY_COMMAND_TOPIC)
 
 _TYPES = {'sensor_msgs/msg/JointState': JointState,
           'std_msgs/msg/Float64MultiArray': Float64MultiArray,
@@ -31,9 +33,9 @@ _TYPES = {'sensor_msgs/msg/JointState': JointState,
 class BagRecorder(Node):
     """Record ``topics`` (`bagio.topics_for` the run) into ``writer`` until destroyed."""
 
-    def __init__(self, writer: BagWriter, topics: dict[str, str] = TOPICS,
-                 joint_state_topic: str = '/robot/joint_states',
-                 command_topic: str = '/right_arm_velocity_controller/commands',
+    def __init__(self, writer: BagWriter, topics: dict[str, str] = TOPIC_TYPES,
+                 joint_state_topic: str = JOINT_STATE_TOPIC,
+                 command_topic: str = VELOCITY_COMMAND_TOPIC,
                  **kwargs) -> None:
         super().__init__('baxter_ctrl_recorder', **kwargs)
         self.writer = writer
@@ -45,7 +47,7 @@ class BagRecorder(Node):
         self.stops: list[set[str]] = []      # each change from tracking: its faults
         self.robot_ready = False          # the controller's last diagnostic: no robot_disabled
         self.heard: set[str] = set()
-        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, 10)
         for topic, type_name in topics.items():
             durability = (DurabilityPolicy.TRANSIENT_LOCAL if topic in LATCHED_TOPICS
                           else DurabilityPolicy.VOLATILE)    # /robot_description: latched
@@ -66,7 +68,7 @@ class BagRecorder(Node):
 
     def hears_everything(self) -> bool:
         """Return True once joint states, commands and diagnostics came, the robot ready."""
-        return {self.joint_state_topic, self.command_topic, '/diagnostics'} <= self.heard and \
+        return {self.joint_state_topic, self.command_topic, DIAGNOSTICS_TOPIC} <= self.heard and \
             self.robot_ready
 
     def _make_callback(self, topic: str):

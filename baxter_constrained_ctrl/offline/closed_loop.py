@@ -25,11 +25,12 @@ from typing import Callable
 import numpy as np
 
 from .plant_metrics import PlantMetrics
-from .simulation import LIMIT_TOL, RunReport, step_time_summary, StepRecord
 from ..errors import InvalidParameter
+from ..interface import PLANTS
 from ..params import ControllerConfig
+from ..report import LIMIT_TOL, RunReport, step_time_summary, StepRecord
 from ..runtime.control_loop import ControlLoop, DONE, TRACKING
-from ..runtime.plants import build_plant, PLANTS
+from ..runtime.plants import build_plant
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..bagtools.analysis import analyze_run, collect, run_config
 from ..bagtools.bagio import read_bag
+from ..interface import BASE_FRAME
 
 
 def plot_run(bag: str | Path, directory: str | Path, config_file: str | None = None) -> list:
@@ -45,7 +46,7 @@ def plot_run(bag: str | Path, directory: str | Path, config_file: str | None = N
     ax.set_xlabel('x [mm]')
     ax.set_ylabel('y [mm]')
     ax.set_zlabel('z [mm]')
-    ax.set_title('Tool path in right_arm_mount (Fig. 6)')
+    ax.set_title(f'Tool path in {BASE_FRAME} (Fig. 6)')
     ax.legend()
     save(fig, 'fig6_path.png')
 

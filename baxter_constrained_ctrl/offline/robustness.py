@@ -18,12 +18,13 @@ from typing import Callable, Iterable
 
 from .closed_loop import PlantTiming, simulate_plant
 from .simulation import simulate
+from ..interface import SIMULATION_PLANTS, SYNCHRONOUS
 from ..params import load_config
 from ..resources import config_path
 
 CONTROLLERS = ('closed_form', 'qp')
 CONFIGS = ('controller.yaml', 'paper.yaml')
-PLANT_ROWS = ('synchronous', 'kinematic', 'dynamic')
+PLANT_ROWS = SIMULATION_PLANTS
 COLUMNS = (('max_abs_error_mm', 'max e [mm]', '.3f'),
            ('max_abs_error_after_settle_mm', 'max e after 1 s', '.3f'),
            ('rms_error_mm', 'rms e [mm]', '.3f'),
@@ -54,7 +55,7 @@ def run_case(case: Case, timing: PlantTiming = PlantTiming()) -> dict:
     """Run one cell; return its row (the report's summary plus the cell's names)."""
     path = Path(case.config)
     config = load_config(path if path.exists() else config_path(case.config))
-    if case.plant == 'synchronous':
+    if case.plant == SYNCHRONOUS:
         report = simulate(config, case.controller)
     else:
         report = simulate_plant(config, case.controller, case.plant, timing)

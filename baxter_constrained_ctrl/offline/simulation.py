@@ -11,7 +11,6 @@ with its own clock, latency and dynamics see `closed_loop.simulate_plant`.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
 import time
 from typing import Callable
 
@@ -24,61 +23,11 @@ from ..factory import (build_constrained_arm, build_controller, build_trajectory
                        constraint_anchor)
 from ..model.constrained_jacobian import ConstrainedArm
 from ..params import ControllerConfig
+from ..report import LIMIT_TOL, RunReport, step_time_summary, StepRecord
+from ..runtime.period import compute_period
+from ..runtime.prediction import CommandHistory
 
-LIMIT_TOL = 1e-9
-
-
-@dataclass
-class StepRecord:
-    """One control period of a run (SI units: s, rad, rad/s, m, m/s)."""
-
-    t: float
-    q: np.ndarray
-    theta_dot: np.ndarray
-    p_d: np.ndarray
-    p: np.ndarray
-    w_M: float
-    w_C: float
-    constraint_velocity: float
-    status: str
-    step_time_s: float
-    detail: str = ''
-
-
-@dataclass
-class RunReport:
-    """The summary `baxter_ctrl simulate` prints as JSON."""
-
-    controller: str
-    alpha: float
-    scaling: str
-    constrained_jacobian: str
-    dt_s: float
-    steps: int
-    W_M: float
-    W_C: float
-    max_abs_error_mm: float
-    max_constraint_velocity_mm_s: float
-    joint_limit_violations: int
-    speed_limit_violations: int
-    fallbacks: int
-    singular_steps: int
-    scaled_steps: int
-    step_time_ms: dict
-    plant: str = 'synchronous'
-    max_abs_error_after_settle_mm: float = 0.0
-    rms_error_mm: float = 0.0
-    max_constraint_error_mm: float = 0.0
-    max_actual_constraint_velocity_mm_s: float = 0.0
-    speed_box_fraction: float = 0.0
-    speed_box_fraction_after_settle: float = 0.0
-    records: list[StepRecord] = field(default_factory=list, repr=False)
-
-    def summary(self) -> dict:
-        """Return the report without the per-step records (JSON-ready)."""
-        out = asdict(self)
-        out.pop('records')
-        return out
+__all__ = ['control_steps', 'RunReport', 'simulate', 'StepRecord']
 
 
 def control_steps(config: ControllerConfig) -> int:
@@ -102,30 +51,30 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
     T = config.dt_s
     steps = control_steps(config)
     q = np.array(config.initial_joint_positions, dtype=float)
-    evaluation = system.evaluate(q)
-    gradients = controller.needs_gradients
-    trajectory = build_trajectory(config, evaluation.tool_position_m)
-    anchor = constraint_anchor(config, system, evaluation)
-    if anchor is not None:
-        evaluation = system.evaluate(q, True, anchor)
-    controller.start(evaluation, trajectory)
+    start = system.evaluate(q)
+    trajectory = build_trajectory(config, start.tool_position_m)
+    anchor = constraint_anchor(config, system, start)
+    controller.start(start if anchor is None else system.evaluate(q, True, anchor), trajectory)
+    # the arm moves by exactly the command, in step: nothing to predict (lag 0)
+    history = CommandHistory.for_config(config)
     plant = PlantMetrics(T, config.qp_speed_limit)
-    plant.anchor(system.anchor_at(evaluation))
+    plant.anchor(system.anchor_at(start))
     max_cv = 0.0
     joint_violations = speed_violations = singular = scaled = 0
     step_times = np.empty(steps)
     records: list[StepRecord] = []
+    done = 0
     for i in range(steps):
         t = i * T
         p_d = trajectory.sample(t).position_m
         started = time.perf_counter()
-        command = controller.compute(evaluation, t)
-        q_next = q + command.theta_dot * T
         try:
-            next_evaluation = system.evaluate(q_next, gradients, anchor)
+            outcome = compute_period(system, controller, history, anchor, q, clock_s=t, t_s=t,
+                                     lag_s=0.0, latency_s=0.0)
         except SingularConfiguration:
-            next_evaluation = None
+            break
         step_times[i] = time.perf_counter() - started
+        evaluation, command = outcome.evaluation, outcome.command
         # the arm moves by exactly the command: actual velocity = command
         plant.add(t, evaluation, command.theta_dot, command.theta_dot, p_d)
         cv = float(np.abs(evaluation.constraint_velocity(command.theta_dot)).max())
@@ -139,26 +88,17 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
                                       evaluation.tool_position_m.copy(), evaluation.w_M,
                                       evaluation.w_C, cv, command.status.value,
                                       step_times[i], command.detail))
-        q = q_next
+        q = q + command.theta_dot * T
+        done = i + 1
         joint_violations += int(np.any((q < arm.lower_limits_rad - LIMIT_TOL)
                                        | (q > arm.upper_limits_rad + LIMIT_TOL)))
-        if next_evaluation is None:
-            break
-        evaluation = next_evaluation
         if progress is not None:
-            progress(i + 1, steps)
+            progress(done, steps)
     return RunReport(
         controller=controller.name, alpha=config.alpha, scaling=config.scaling,
-        constrained_jacobian=config.constrained_jacobian, dt_s=T, steps=i + 1,
+        constrained_jacobian=config.constrained_jacobian, dt_s=T, steps=done,
         max_constraint_velocity_mm_s=max_cv * 1e3,
         joint_limit_violations=joint_violations, speed_limit_violations=speed_violations,
         fallbacks=getattr(controller, 'fallbacks', 0), singular_steps=singular,
-        scaled_steps=scaled, step_time_ms=step_time_summary(step_times[:i + 1]),
+        scaled_steps=scaled, step_time_ms=step_time_summary(step_times[:done]),
         records=records, **plant.summary())
-
-
-def step_time_summary(step_times_s: np.ndarray) -> dict[str, float]:
-    """Return the median, p99 and max of step times [s], in ms."""
-    ms = np.asarray(step_times_s) * 1e3
-    return {'median': float(np.median(ms)), 'p99': float(np.percentile(ms, 99)),
-            'max': float(ms.max())}

@@ -1,10 +1,12 @@
-"""The per-period metrics, one named value each, as the node publishes them on ``~/metrics``."""
+"""The per-period metrics, one named value each (`interface.Metric`), on ``~/metrics``."""
 
 from __future__ import annotations
 
 from typing import Sequence
 
 import numpy as np
+
+from ..interface import Metric, theta_dot_metrics
 
 
 def period_metrics(w_M: float, w_C: float, constraint_velocity_m_s: float, error_m: np.ndarray,
@@ -20,16 +22,17 @@ def period_metrics(w_M: float, w_C: float, constraint_velocity_m_s: float, error
     ``start_state_age_s`` how much older the joint state tracking started from is (so a
     replay finds the start pose, and with it the anchor).
     """
+    M = Metric
     return {
-        'start_state_age_ms': float(start_state_age_s) * 1e3,
-        'constraint_error_mm': float(constraint_error_m) * 1e3,
-        'prediction_lag_ms': float(prediction_lag_s) * 1e3,
-        'w_M': float(w_M), 'w_C': float(w_C),
-        'constraint_velocity_mm_s': float(constraint_velocity_m_s) * 1e3,
-        'error_x_mm': float(error_m[0]) * 1e3, 'error_y_mm': float(error_m[1]) * 1e3,
-        'error_z_mm': float(error_m[2]) * 1e3,
-        'error_norm_mm': float(np.linalg.norm(error_m)) * 1e3,
-        'step_time_ms': step_time_s * 1e3, 'input_age_ms': input_age_s * 1e3, 't_s': t_s,
-        'alpha': float(alpha), 'fallbacks': float(fallbacks),
-        **{f'theta_dot_{j}': float(v) for j, v in zip(joints, theta_dot)},
+        M.START_STATE_AGE_MS: float(start_state_age_s) * 1e3,
+        M.CONSTRAINT_ERROR_MM: float(constraint_error_m) * 1e3,
+        M.PREDICTION_LAG_MS: float(prediction_lag_s) * 1e3,
+        M.W_M: float(w_M), M.W_C: float(w_C),
+        M.CONSTRAINT_VELOCITY_MM_S: float(constraint_velocity_m_s) * 1e3,
+        M.ERROR_X_MM: float(error_m[0]) * 1e3, M.ERROR_Y_MM: float(error_m[1]) * 1e3,
+        M.ERROR_Z_MM: float(error_m[2]) * 1e3,
+        M.ERROR_NORM_MM: float(np.linalg.norm(error_m)) * 1e3,
+        M.STEP_TIME_MS: step_time_s * 1e3, M.INPUT_AGE_MS: input_age_s * 1e3, M.T_S: t_s,
+        M.ALPHA: float(alpha), M.FALLBACKS: float(fallbacks),
+        **{name: float(v) for name, v in zip(theta_dot_metrics(joints), theta_dot)},
     }

@@ -11,10 +11,8 @@ import numpy as np
 
 from .mock_arm import MockArm
 from ..errors import InvalidParameter
+from ..interface import PLANTS
 from ..model.kinematics import ArmModel
-
-PLANTS = ('kinematic', 'dynamic')
-"""The plant names of parameter ``plant`` and option ``--plant``."""
 
 
 def build_plant(kind: str, arm: ArmModel, q: np.ndarray, command_timeout_s: float = 0.2,

@@ -2,7 +2,7 @@
 The parameters of ``mock_baxter``, without ROS: the node declares them, the tools check them.
 
 The offline tools read a parameter file's ``mock_baxter:`` section against these specs, so
-a file the mock would refuse is refused offline too (`params.read_parameter_file`).
+a file the mock would refuse is refused offline too (`files.read_parameter_file`).
 """
 
 from __future__ import annotations
@@ -11,9 +11,10 @@ from dataclasses import replace
 
 import math
 
-from ..params import COMMAND_TYPES, PAPER_THETA0, ParameterSpec, SPECS
-
-MOCK_NODE_NAME = 'mock_baxter'
+from .controller import PAPER_THETA0, SPECS
+from .schema import ParameterSpec
+from ..interface import (COMMAND_TIMEOUT_TOPIC, COMMAND_TYPES, JOINT_STATE_RATE_TOPIC,
+                         JOINT_STATE_TOPIC, PLANTS, ROBOT_STATE_TOPIC)
 
 _S = ParameterSpec
 MOCK_PARAMETERS: tuple[ParameterSpec, ...] = (
@@ -23,17 +24,17 @@ MOCK_PARAMETERS: tuple[ParameterSpec, ...] = (
        lo=0.001, hi=10.0),
     _S('initial_joint_positions', list(PAPER_THETA0), 'start pose of the right arm [rad]',
        lo=-2 * math.pi, hi=2 * math.pi, length=7),
-    _S('joint_state_topic', '/robot/joint_states', 'sensor_msgs/JointState output'),
+    _S('joint_state_topic', JOINT_STATE_TOPIC, 'sensor_msgs/JointState output'),
     _S('command_topic', '', "velocity command input; '' = the command type's default "
-       '(params.COMMAND_TOPICS)'),
+       '(interface.COMMAND_TOPICS)'),
     _S('command_type', 'float64_array', 'float64_array | joint_state | baxter_joint_command '
        '(baxter_core_msgs/JointCommand, VELOCITY_MODE, names in any order)',
        choices=COMMAND_TYPES),
-    _S('command_timeout_topic', '/robot/limb/right/joint_command_timeout',
+    _S('command_timeout_topic', COMMAND_TIMEOUT_TOPIC,
        'std_msgs/Float64 input (transient local): replaces command_timeout [s]'),
-    _S('joint_state_rate_topic', '/robot/joint_state_publish_rate',
+    _S('joint_state_rate_topic', JOINT_STATE_RATE_TOPIC,
        'std_msgs/UInt16 input (transient local): replaces publish_rate_hz [Hz]'),
-    _S('robot_state_topic', '/robot/state', 'baxter_core_msgs/AssemblyState output'),
+    _S('robot_state_topic', ROBOT_STATE_TOPIC, 'baxter_core_msgs/AssemblyState output'),
     _S('robot_state_rate_hz', 10.0, 'robot state rate [Hz]', lo=0.1, hi=100.0),
     _S('robot_enabled', True, 'the robot is enabled (false: commands ignored, the arm '
        'holds; settable at run time)', dynamic=True),
@@ -43,7 +44,7 @@ MOCK_PARAMETERS: tuple[ParameterSpec, ...] = (
        lo=0.0, hi=1.0),
     _S('plant', 'kinematic', 'kinematic: integrate the commands (MockArm); dynamic: MuJoCo arm '
        "with Baxter's inertias, gravity compensation and velocity servo (DynamicArm)",
-       choices=('kinematic', 'dynamic')),
+       choices=PLANTS),
     _S('servo_time_constant', 0.03, 'dynamic plant: velocity time constant of every joint [s]',
        lo=0.005, hi=0.5),
     _S('latency', 0.0, 'transport delay added to every joint state [s]', lo=0.0, hi=5.0),
@@ -63,4 +64,4 @@ MOCK_PARAMETERS: tuple[ParameterSpec, ...] = (
 """Every parameter ``mock_baxter`` declares."""
 MOCK_SPECS: dict[str, ParameterSpec] = {spec.name: spec for spec in MOCK_PARAMETERS}
 
-__all__ = ['MOCK_NODE_NAME', 'MOCK_PARAMETERS', 'MOCK_SPECS']
+__all__ = ['MOCK_PARAMETERS', 'MOCK_SPECS']
