@@ -23,7 +23,7 @@ def columns(slots, lateness_ms=0.1, latency_ms=0.5, skipped=None):
 
 def test_regular_periods_are_one_period_apart():
     gaps = command_gaps(columns(range(100)), T)
-    assert gaps['max_ms'] == pytest.approx(2.0)
+    assert gaps['max'] == pytest.approx(2.0)
     assert gaps['max_periods'] == pytest.approx(1.0)
     assert gaps['pairs_left_out'] == 0
 
@@ -42,7 +42,7 @@ def test_a_late_publication_widens_the_gap_after_the_one_before():
     data = columns(range(10))
     data['publish_latency_ms'][5] = 1.5               # 1 ms later than the others
     gaps = command_gaps(data, T)
-    assert gaps['max_ms'] == pytest.approx(3.0)
+    assert gaps['max'] == pytest.approx(3.0)
     assert gaps['max_periods'] == pytest.approx(1.5)
 
 
@@ -53,7 +53,7 @@ def test_a_skipped_period_counts_as_late():
 def test_the_floor_and_the_controller_are_judged_alike():
     floor = floor_summary({'rate_hz': 500.0, 'lateness_ms': [0.0, 0.3, 0.1], 'skipped': 1})
     assert floor['late_share'] == pytest.approx(0.5)
-    assert floor['lateness']['max_ms'] == pytest.approx(0.3)
+    assert floor['lateness']['max'] == pytest.approx(0.3)
     result = summarize(columns(range(10)), 500.0, 0.02)
     assert result['periods_measured'] == 10 and result['periods_expected'] == 10
     assert result['late_share'] == 0.0
@@ -64,7 +64,7 @@ def test_the_floor_and_the_controller_are_judged_alike():
     assert 'floor: as much fixed work' not in text
     floor = floor_summary({'rate_hz': 500.0, 'lateness_ms': [0.0, 0.1], 'skipped': 0,
                            'work_ms': [0.4, 2.5], 'work_target_ms': 0.4})
-    assert floor['work']['max_ms'] == pytest.approx(2.5) and floor['work_target_ms'] == 0.4
+    assert floor['work']['max'] == pytest.approx(2.5) and floor['work_target_ms'] == 0.4
     result['floor'] = floor
     assert 'floor: as much fixed work  median   1.450 ms' in format_node_bench(result)
     result['controller_rss_mb'] = {'start': 300.0, 'middle': 301.5, 'end': 301.75, 'max': 302.0}

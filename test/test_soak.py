@@ -33,6 +33,6 @@ def test_ten_minutes_at_500_hz_without_growing_memory():
     # arm's command timeout stop it
     arrivals = result['command_arrival_gap']
     assert arrivals['received'] >= (1.0 - LOST_SHARE) * expected - skipped, result
-    assert arrivals['max_ms'] < MOCK_SPECS['command_timeout'].default * 1e3, result
+    assert arrivals['max'] < MOCK_SPECS['command_timeout'].default * 1e3, result
     rss = result['controller_rss_mb']
     assert rss['end'] - rss['start'] < 50.0

@@ -22,9 +22,10 @@ from .bagio import check_bag_directory, read_bag
 from ..errors import BagError, BaxterCtrlError, SingularConfiguration
 from ..factory import build_constrained_arm
 from ..interface import (COMMAND_MESSAGES, CONTROLLER_NODE, DESIRED_TOPIC, JOINT_STATE_TOPIC,
-                         METRICS_TOPIC, private_name, TOOL_TOPIC, VELOCITY_COMMAND_TOPIC,
+                         Metric, METRICS_TOPIC, private_name, TOOL_TOPIC, VELOCITY_COMMAND_TOPIC,
                          VELOCITY_MODE)
 from ..params import ControllerConfig, load_config, read_node_parameters
+from ..stats import distribution
 
 DESIRED = private_name(DESIRED_TOPIC)
 ACTUAL = private_name(TOOL_TOPIC)
@@ -39,14 +40,6 @@ COMMAND_TYPE_OF = {message: kind for kind, message in COMMAND_MESSAGES.items()}
 
 def _stamp_ns(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
-
-def _stats_ms(values_ms) -> dict:
-    values = np.asarray(values_ms, dtype=float)
-    if values.size == 0:
-        return {'median': None, 'p99': None, 'max': None}
-    return {'median': float(np.median(values)), 'p99': float(np.percentile(values, 99)),
-            'max': float(values.max())}
 
 
 @dataclass
@@ -175,9 +168,9 @@ def analyze_messages(messages: Iterable, config: ControllerConfig) -> dict:
 def start_stamp(data: RunData, period: tuple[int, dict]) -> int:
     """Return the stamp of the joint state a period's run started from, else its own."""
     stamp, m = period
-    if 'start_state_age_ms' not in m:
+    if Metric.START_STATE_AGE_MS not in m:
         return stamp
-    wanted = stamp - int(round(m['start_state_age_ms'] * 1e6))
+    wanted = stamp - int(round(m[Metric.START_STATE_AGE_MS] * 1e6))
     return min(data.states, key=lambda s: abs(s - wanted))
 
 
@@ -195,9 +188,9 @@ def run_starts(data: RunData) -> list[tuple[int, int]]:
     for stamp, m in data.metrics:
         if 't_s' not in m:
             continue
-        if previous_t is None or m['t_s'] < previous_t:
+        if previous_t is None or m[Metric.T_S] < previous_t:
             starts.append((stamp, start_stamp(data, (stamp, m))))
-        previous_t = m['t_s']
+        previous_t = m[Metric.T_S]
     return starts
 
 
@@ -319,11 +312,11 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
                                                     axis=1))) if speeds.size else 0,
         'commands': len(commands),
         'command_rate_hz': float(1e3 / np.median(periods_ms)) if periods_ms.size else None,
-        'command_period_ms': _stats_ms(periods_ms),
+        'command_period_ms': distribution(periods_ms),
         'command_period_jitter_ms': float(np.std(periods_ms)) if periods_ms.size else None,
-        'step_time_ms': _stats_ms([m['step_time_ms'] for _, m in metrics
-                                   if 'step_time_ms' in m]),
-        'fallbacks': int(max((m.get('fallbacks', 0) for _, m in metrics), default=0)),
+        'step_time_ms': distribution([m[Metric.STEP_TIME_MS] for _, m in metrics
+                                      if Metric.STEP_TIME_MS in m]),
+        'fallbacks': int(max((m.get(Metric.FALLBACKS, 0) for _, m in metrics), default=0)),
         'disagreement': {'tool_position_mm': disagreement_mm,
                          **_index_disagreement(metrics, evaluations)},
         'skipped': dict(data.skipped),
@@ -346,9 +339,9 @@ def _index_disagreement(metrics, evaluations) -> dict:
         ev = evaluations.get(stamp)
         if ev is None or 'w_M' not in m:
             continue
-        worst['w_M_relative'] = max(worst['w_M_relative'], abs(m['w_M'] - ev.w_M) / ev.w_M)
+        worst['w_M_relative'] = max(worst['w_M_relative'], abs(m[Metric.W_M] - ev.w_M) / ev.w_M)
         worst['w_C_relative'] = max(worst['w_C_relative'],
-                                    abs(m['w_C'] - ev.w_C) / max(ev.w_C, 1e-12))
+                                    abs(m[Metric.W_C] - ev.w_C) / max(ev.w_C, 1e-12))
     return worst
 
 

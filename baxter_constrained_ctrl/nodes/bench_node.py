@@ -29,7 +29,7 @@ import yaml
 
 from .processes import NODES, start_node, stop_node
 from ..errors import BaxterCtrlError
-from ..interface import CONTROLLER_NODE, METRICS_TOPIC, MOCK_NODE, private_name
+from ..interface import CONTROLLER_NODE, Metric, METRICS_TOPIC, MOCK_NODE, private_name
 from ..offline.live_timing import (arrival_gaps, first_periods, floor_summary,
                                    format_node_bench, METRIC_KEYS, summarize)
 from ..params import load_config, SPECS, two_node_parameters
@@ -151,7 +151,7 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
             if metrics.count < WARM_UP_PERIODS:
                 raise BaxterCtrlError('the controller never started tracking')
             # the floor does, each period, the work of the controller's median step
-            work_ms = float(np.median(metrics.columns(0, metrics.count)['step_time_ms']))
+            work_ms = float(np.median(metrics.columns(0, metrics.count)[Metric.STEP_TIME_MS]))
             log(f'bench --node: {controller} tracking at {rate_hz:g} Hz, measuring '
                 f'{duration_s:g} s')
             floor = _start_floor(rate_hz, duration_s, values, work_ms)
@@ -184,7 +184,7 @@ def _result(metrics: _Columns, first: int, last: int, arrivals: np.ndarray, floo
             rss: list, faults: tuple, cpu: tuple) -> dict:
     """Gather the statistics of a run (`live_timing`) and what /proc said of the controller."""
     measured = metrics.columns(first, last)
-    before = metrics.columns(first - 1, first)['fallbacks'][0] if first > 0 else None
+    before = metrics.columns(first - 1, first)[Metric.FALLBACKS][0] if first > 0 else None
     result = summarize(measured, rate_hz, duration_s, fallbacks_before=before)
     result['controller'] = controller
     result['first_periods'] = first_periods(metrics.columns(0, first + 51))
@@ -205,7 +205,7 @@ def _result(metrics: _Columns, first: int, last: int, arrivals: np.ndarray, floo
         busy, ours, steal = (cpu[1][i] - cpu[0][i] for i in range(3))
         result['machine'] = {'other_cpu_cores': max(busy - ours, 0.0) / duration_s,
                              'steal_cores': steal / duration_s, 'cores': os.cpu_count()}
-    window = min(int(60 * rate_hz), len(measured['t_s']) // 2)
+    window = min(int(60 * rate_hz), len(measured[Metric.T_S]) // 2)
     if duration_s >= 120 and window > 0:        # a soak: the first and the last minute
         result['first_minute'] = summarize(metrics.columns(first, first + window), rate_hz,
                                            window / rate_hz)

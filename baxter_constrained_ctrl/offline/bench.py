@@ -14,12 +14,12 @@ import numpy as np
 from .simulation import simulate
 from ..model.constrained_jacobian import ConstrainedArm
 from ..params import ControllerConfig
+from ..stats import distribution
 
 
 def _stats_ms(seconds: np.ndarray) -> dict:
-    ms = np.asarray(seconds) * 1e3
-    return {'median_ms': float(np.median(ms)), 'p99_ms': float(np.percentile(ms, 99)),
-            'samples': int(ms.size)}
+    """Return `stats.distribution` of ``seconds`` in ms, with the sample count."""
+    return {**distribution(seconds, 1e3), 'samples': int(np.size(seconds))}
 
 
 def bench_evaluation(system: ConstrainedArm, q0: np.ndarray, samples: int = 2000) -> dict:
@@ -47,8 +47,8 @@ def bench_evaluation(system: ConstrainedArm, q0: np.ndarray, samples: int = 2000
             system.evaluate(q - step)
         baseline[i] = time.perf_counter() - started
     result = {'evaluation': _stats_ms(full), 'evaluation_fd_baseline': _stats_ms(baseline)}
-    result['fd_baseline_over_evaluation'] = (result['evaluation_fd_baseline']['median_ms']
-                                             / result['evaluation']['median_ms'])
+    result['fd_baseline_over_evaluation'] = (result['evaluation_fd_baseline']['median']
+                                             / result['evaluation']['median'])
     return result
 
 
@@ -65,9 +65,9 @@ def bench_controllers(config: ControllerConfig, sqp_duration_s: float = 2.0) -> 
         result[name] = _stats_ms(np.array([r.step_time_s for r in report.records]))
     report = simulate(config.with_values(duration=sqp_duration_s), 'sqp', keep_records=True)
     result['sqp'] = _stats_ms(np.array([r.step_time_s for r in report.records]))
-    result['ratio_sqp_over_qp'] = result['sqp']['median_ms'] / result['qp']['median_ms']
-    result['ratio_qp_over_closed_form'] = (result['qp']['median_ms']
-                                           / result['closed_form']['median_ms'])
+    result['ratio_sqp_over_qp'] = result['sqp']['median'] / result['qp']['median']
+    result['ratio_qp_over_closed_form'] = (result['qp']['median']
+                                           / result['closed_form']['median'])
     return result
 
 
@@ -77,7 +77,7 @@ def format_bench(result: dict) -> str:
     for key in ('evaluation', 'evaluation_fd_baseline', 'closed_form', 'qp', 'sqp'):
         if key in result:
             r = result[key]
-            lines.append(f'{key:24s} median {r["median_ms"]:8.3f} ms   p99 {r["p99_ms"]:8.3f} ms'
+            lines.append(f'{key:24s} median {r["median"]:8.3f} ms   p99 {r["p99"]:8.3f} ms'
                          f'   ({r["samples"]} samples)')
     for key in ('fd_baseline_over_evaluation', 'ratio_sqp_over_qp', 'ratio_qp_over_closed_form'):
         if key in result:

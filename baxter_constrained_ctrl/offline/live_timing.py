@@ -17,9 +17,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import BaxterCtrlError
+from ..interface import Metric
+from ..stats import distribution
 
-METRIC_KEYS = ('period_lateness_ms', 'publish_latency_ms', 'input_age_ms', 'skipped_periods',
-               'step_time_ms', 'previous_period_busy_ms', 't_s', 'fallbacks', 'error_norm_mm')
+M = Metric
+METRIC_KEYS = (M.PERIOD_LATENESS_MS, M.PUBLISH_LATENCY_MS, M.INPUT_AGE_MS,
+               M.SKIPPED_PERIODS, M.STEP_TIME_MS, M.PREVIOUS_PERIOD_BUSY_MS, M.T_S,
+               M.FALLBACKS, M.ERROR_NORM_MM)
 """The per-period metrics the benchmark keeps, in this order."""
 LATE_FRACTION = 0.1
 """A period is late when it starts more than this fraction of the period after its time."""
@@ -27,10 +31,7 @@ LATE_FRACTION = 0.1
 
 def stats(x: np.ndarray) -> dict:
     """Return the median, p99 and max of ``x`` [ms] (zeros for no data)."""
-    if x.size == 0:
-        return {'median_ms': 0.0, 'p99_ms': 0.0, 'max_ms': 0.0}
-    return {'median_ms': float(np.median(x)), 'p99_ms': float(np.percentile(x, 99)),
-            'max_ms': float(x.max())}
+    return distribution(x, empty=0.0)
 
 
 def late_share(lateness_ms: np.ndarray, skipped: int, period_ms: float) -> float:
@@ -46,13 +47,13 @@ def command_gaps(columns: dict[str, np.ndarray], period_s: float) -> dict:
     Returns the gap statistics [ms], the largest gap in periods, and how many pairs were
     left out because a metrics message between them was lost.
     """
-    t = columns['t_s']
-    scheduled = t - columns['period_lateness_ms'] * 1e-3
-    published = scheduled + columns['publish_latency_ms'] * 1e-3
+    t = columns[M.T_S]
+    scheduled = t - columns[M.PERIOD_LATENESS_MS] * 1e-3
+    published = scheduled + columns[M.PUBLISH_LATENCY_MS] * 1e-3
     if t.size < 2:
         return {**stats(np.array([])), 'max_periods': 0.0, 'pairs_left_out': 0}
     periods_apart = np.rint(np.diff(scheduled) / period_s)
-    skipped_between = np.diff(columns['skipped_periods'])
+    skipped_between = np.diff(columns[M.SKIPPED_PERIODS])
     whole = (periods_apart - skipped_between == 1) & (periods_apart >= 1)
     gaps_ms = np.diff(published)[whole] * 1e3
     return {**stats(gaps_ms), 'max_periods': float(gaps_ms.max() / (period_s * 1e3))
@@ -92,33 +93,33 @@ def summarize(columns: dict[str, np.ndarray], rate_hz: float, duration_s: float,
     ``fallbacks_before`` is the running fallback count of the period before the first
     row (so a fallback in that first row counts); None: the first row's.
     """
-    lateness = columns['period_lateness_ms']
+    lateness = columns[M.PERIOD_LATENESS_MS]
     if lateness.size == 0:
         raise BaxterCtrlError('no metrics received during the measurement')
     period_ms = 1e3 / rate_hz
-    skipped = columns['skipped_periods']
+    skipped = columns[M.SKIPPED_PERIODS]
     skipped_count = int(skipped[-1] - skipped[0])
     return {
         'rate_hz': rate_hz, 'duration_s': duration_s, 'periods_measured': int(lateness.size),
         'periods_expected': int(round(duration_s * rate_hz)), 'periods_skipped': skipped_count,
         'late_share': late_share(lateness, skipped_count, period_ms),
         'period_lateness': stats(lateness),
-        'period_start_to_publish': stats(columns['publish_latency_ms']),
-        'joint_state_age': stats(columns['input_age_ms']),
-        'step_time': stats(columns['step_time_ms']),
-        'period_busy': stats(columns['previous_period_busy_ms']),
+        'period_start_to_publish': stats(columns[M.PUBLISH_LATENCY_MS]),
+        'joint_state_age': stats(columns[M.INPUT_AGE_MS]),
+        'step_time': stats(columns[M.STEP_TIME_MS]),
+        'period_busy': stats(columns[M.PREVIOUS_PERIOD_BUSY_MS]),
         'command_gap': command_gaps(columns, 1.0 / rate_hz),
-        'fallbacks': int(columns['fallbacks'][-1] - (columns['fallbacks'][0]
+        'fallbacks': int(columns[M.FALLBACKS][-1] - (columns[M.FALLBACKS][0]
                                                      if fallbacks_before is None
                                                      else fallbacks_before)),
-        'max_error_mm': float(columns['error_norm_mm'].max()),
+        'max_error_mm': float(columns[M.ERROR_NORM_MM].max()),
     }
 
 
 def first_periods(columns: dict[str, np.ndarray], count: int = 50) -> dict:
     """Return the first tracking periods (cold paths): first step, largest step and busy."""
-    step = columns['step_time_ms'][:count]
-    busy = columns['previous_period_busy_ms'][1:count + 1]   # each row holds the one before
+    step = columns[M.STEP_TIME_MS][:count]
+    busy = columns[M.PREVIOUS_PERIOD_BUSY_MS][1:count + 1]   # each row holds the one before
     return {'first_step_ms': float(step[0]) if step.size else 0.0,
             'max_step_ms': float(step.max()) if step.size else 0.0,
             'max_busy_ms': float(busy.max()) if busy.size else 0.0, 'periods': int(step.size)}
@@ -127,8 +128,8 @@ def first_periods(columns: dict[str, np.ndarray], count: int = 50) -> dict:
 def format_node_bench(r: dict) -> str:
     """Return readable lines of a ``bench --node`` result."""
     def line(name, s):
-        return (f'{name:26s} median {s["median_ms"]:7.3f} ms  p99 {s["p99_ms"]:7.3f} ms  '
-                f'max {s["max_ms"]:7.3f} ms')
+        return (f'{name:26s} median {s["median"]:7.3f} ms  p99 {s["p99"]:7.3f} ms  '
+                f'max {s["max"]:7.3f} ms')
     lines = []
     rss = r.get('controller_rss_mb', {})
     if rss.get('start') is not None:
@@ -140,8 +141,8 @@ def format_node_bench(r: dict) -> str:
         if key in r:
             m = r[key]
             lines.append(f"{key.replace('_', ' ')}: late {m['late_share'] * 100:.2f} %, "
-                         f"start->publish p99 {m['period_start_to_publish']['p99_ms']:.3f} ms, "
-                         f"step max {m['step_time']['max_ms']:.3f} ms")
+                         f"start->publish p99 {m['period_start_to_publish']['p99']:.3f} ms, "
+                         f"step max {m['step_time']['max']:.3f} ms")
     if 'scheduling' in r:
         lines.append(f"scheduling: controller {r['scheduling']['controller']}, mock "
                      f"{r['scheduling']['mock']}, floor {r['scheduling']['floor']}")
@@ -154,7 +155,7 @@ def format_node_bench(r: dict) -> str:
         f = r['floor']
         lines.append('machine floor (bare deadline sleeper beside it): late '
                      f"{f['late_share'] * 100:.2f} % ({f['skipped']} skipped), lateness p99 "
-                     f"{f['lateness']['p99_ms']:.3f} ms, max {f['lateness']['max_ms']:.3f} ms")
+                     f"{f['lateness']['p99']:.3f} ms, max {f['lateness']['max']:.3f} ms")
     lines += [line('period lateness', r['period_lateness']),
               line('period start -> publish', r['period_start_to_publish']),
               line('joint state age', r['joint_state_age']),
@@ -175,7 +176,7 @@ def format_node_bench(r: dict) -> str:
     if 'command_arrival_gap' in r:
         a = r['command_arrival_gap']
         lines.append(f"as received by the bench: {a['received']} commands, largest gap "
-                     f"{a['max_ms']:.3f} ms = {a['max_periods']:.2f} periods")
+                     f"{a['max']:.3f} ms = {a['max_periods']:.2f} periods")
     if 'first_periods' in r:
         p = r['first_periods']
         lines.append(f"first {p['periods']} tracking periods: first step {p['first_step_ms']:.3f}"
