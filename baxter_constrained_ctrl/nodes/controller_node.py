@@ -12,8 +12,9 @@ joint-state rate and tracks only while ``/robot/state`` says the robot is enable
 (sensor_msgs/JointState: one named value per metric), ``/diagnostics``,
 ``/robot_description`` (std_msgs/String, the URDF, transient local, once) and ``~/markers``
 (visualization_msgs/MarkerArray: plane, C, tool, paths; 2 Hz, markers.py). Services
-``~/start`` and ``~/stop`` (std_srvs/Trigger). The logic is `ControlLoop`'s; `main` runs
-the periods on the node's own clock (`spin_periodic`), the callbacks in between.
+``~/start`` and ``~/stop`` (std_srvs/Trigger). The logic is `ControlLoop`'s; `CommandPort`,
+`BaxterInterface` and `Diagnostics` carry the command, Baxter's own topics and the status;
+`main` runs the periods on the node's own clock (`spin_periodic`), the callbacks between.
 """
 
 from __future__ import annotations
@@ -24,47 +25,39 @@ import sys
 import time
 from typing import Callable
 
-from baxter_core_msgs.msg import AssemblyState, JointCommand
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
-import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, Float64MultiArray, String, UInt16
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
+from .baxter_interface import BaxterInterface
+from .command_port import CommandPort
+from .diagnostics import Diagnostics
 from .markers import marker_specs, serialize_marker_array
 from .periodic import QuietCollector, QuietTasks, spin_periodic
-from .ros_common import (configure_realtime, declare_all, LATCHED, now_s, run_node, running,
-                         serving, stamp_ns)
+from .ros_common import (configure_realtime, declare_all, LATCHED, run_node, running, serving,
+                         stamp_ns)
 from ..errors import BaxterCtrlError
+from ..interface import (BASE_FRAME, CONTROLLER_NODE, DESIRED_TOPIC, MARKERS_TOPIC, Metric,
+                         METRICS_TOPIC, ROBOT_DESCRIPTION_TOPIC, START_SERVICE, STOP_SERVICE,
+                         TOOL_TOPIC)
 from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
 from ..resources import urdf_path
-from ..runtime.baxter_robot import (AssemblyStatus, DEFAULT_JOINT_STATE_RATE_HZ,
-                                    joint_state_rate_for, RobotStateMonitor)
-from ..runtime.control_loop import ControlLoop, LoopOutput
+from ..runtime.control_loop import ControlLoop, Mode
 from ..runtime.scene import SceneRecorder
 
-NODE_NAME = 'controller_node'
-BASE_FRAME = 'right_arm_mount'
 BETWEEN_RUNS = frozenset({'constraint_anchor'})
 """Run-time parameters refused while tracking (they shape a run from its start)."""
 COMMANDER_CHECK_PERIOD_S = 0.5
 """How often the graph is asked whether another node commands the arm [s]."""
-DIAGNOSTIC_PERIOD_S = 0.1
 MARKER_PERIOD_S = 0.5
 """~/markers is published this often, between periods."""
-_LEVEL = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
-          'error': DiagnosticStatus.ERROR}
-ANNOUNCE_PERIOD_S = 1.0
-"""baxter_joint_command: the timeout and the joint-state rate are published again this often."""
-FINAL_ACK_TIMEOUT_S = 0.5
 
 
 class StartupError(Exception):
@@ -82,7 +75,7 @@ class ControllerNode(Node):
         and the ``housekeeping``; `main` passes False and runs both with `spin_periodic`
         instead (the housekeeping between periods, `QuietTasks`).
         """
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(CONTROLLER_NODE, **kwargs)
         self.housekeeping: list[tuple[float, Callable[[], None]]] = []
         """(period [s], callback): what runs every so often beside the periods."""
         try:
@@ -93,36 +86,30 @@ class ControllerNode(Node):
         config = self.loop.config
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        topic = config.resolved_command_topic
-        self.robot_monitor: RobotStateMonitor | None = None
-        self._joint_command: JointCommand | None = None
-        self._rate_msg: UInt16 | None = None
+        self.command = CommandPort(self, config.command_type, config.command_topic,
+                                   self.loop.joints)
+        self.baxter: BaxterInterface | None = None
         if config.command_type == 'baxter_joint_command':
-            self.command_pub = self.create_publisher(JointCommand, topic, 10)
-            self._open_baxter_interface(config)
-        elif config.command_type == 'joint_state':
-            self.command_pub = self.create_publisher(JointState, topic, 10)
-        else:
-            self.command_pub = self.create_publisher(Float64MultiArray, topic, 10)
-        self.desired_pub = self.create_publisher(PointStamped, '~/desired_tool_position', 10)
-        self.actual_pub = self.create_publisher(PointStamped, '~/tool_position', 10)
-        self.metrics_pub = self.create_publisher(JointState, '~/metrics', 10)
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.description_pub = self.create_publisher(String, '/robot_description', LATCHED)
+            self.baxter = BaxterInterface(self, config)
+            self.housekeeping.append(self.baxter.housekeeping)
+        self.desired_pub = self.create_publisher(PointStamped, DESIRED_TOPIC, 10)
+        self.actual_pub = self.create_publisher(PointStamped, TOOL_TOPIC, 10)
+        self.metrics_pub = self.create_publisher(JointState, METRICS_TOPIC, 10)
+        self.diagnostics = Diagnostics(self)
+        self.description_pub = self.create_publisher(String, ROBOT_DESCRIPTION_TOPIC, LATCHED)
         self.description_pub.publish(String(data=urdf_path().read_text()))
-        self.markers_pub = self.create_publisher(MarkerArray, '~/markers', 1)
+        self.markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, 1)
         self.scene = SceneRecorder()
         self.housekeeping.append((MARKER_PERIOD_S, self._publish_markers))
         self.create_subscription(JointState, config.joint_state_topic, self._on_joint_state,
                                  qos_profile_sensor_data)
-        self.create_service(Trigger, '~/start', self._on_start)
-        self.create_service(Trigger, '~/stop', self._on_stop)
+        self.create_service(Trigger, START_SERVICE, self._on_start)
+        self.create_service(Trigger, STOP_SERVICE, self._on_stop)
         self.housekeeping.append((COMMANDER_CHECK_PERIOD_S, self._check_other_commanders))
         self.period_s = 1.0 / config.rate_hz
         self._timer_origin = time.monotonic()
         self._periods = 0
         self.skipped_periods = 0           # periods that never started (overrun)
-        self._last_diagnostic = (None, -1.0)
         self._desired_msg, self._actual_msg = PointStamped(), PointStamped()
         self._desired_msg.header.frame_id = self._actual_msg.header.frame_id = BASE_FRAME
         self._metrics_msg, self._metrics_names = JointState(), ()
@@ -133,23 +120,7 @@ class ControllerNode(Node):
                 self.create_timer(period_s, callback)
         self.get_logger().info(
             f'{config.controller} controller at {config.rate_hz:g} Hz on '
-            f'{config.joint_state_topic} -> {topic} ({config.command_type})')
-
-    def _open_baxter_interface(self, config: ControllerConfig) -> None:
-        """Baxter's own: the command timeout, the joint-state rate, the enable state."""
-        self._joint_command = JointCommand(mode=JointCommand.VELOCITY_MODE,
-                                           names=list(self.loop.joints))
-        self.robot_monitor = RobotStateMonitor(config.robot_state_timeout)
-        self.create_subscription(AssemblyState, config.robot_state_topic, self._on_robot_state,
-                                 10)
-        self.timeout_pub = self.create_publisher(Float64, config.command_timeout_topic, LATCHED)
-        self.rate_pub = self.create_publisher(UInt16, config.joint_state_rate_topic, LATCHED)
-        self._timeout_msg = Float64(data=config.baxter_command_timeout)
-        rate_hz = joint_state_rate_for(config.rate_hz)
-        if rate_hz is not None:
-            self._rate_msg = UInt16(data=rate_hz)
-        self._announce()
-        self.housekeeping.append((ANNOUNCE_PERIOD_S, self._announce))
+            f'{config.joint_state_topic} -> {self.command.topic_name} ({config.command_type})')
 
     # --- callbacks: message -> arrays -> one core call -> message ----------------------
     def _on_joint_state(self, msg: JointState) -> None:
@@ -168,22 +139,11 @@ class ControllerNode(Node):
     def _check_other_commanders(self) -> None:
         """One controller per arm: halt while another node publishes on our command topic."""
         # by count, not by name: two controllers may well both be called controller_node
-        publishers = self.get_publishers_info_by_topic(self.command_pub.topic_name)
+        publishers = self.get_publishers_info_by_topic(self.command.topic_name)
         others = []
         if len(publishers) > 1:
             others = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in publishers]
         self.loop.set_other_commanders(others)
-
-    def _on_robot_state(self, msg: AssemblyState) -> None:
-        self.robot_monitor.on_state(AssemblyStatus(msg.enabled, msg.stopped, msg.error,
-                                                   msg.estop_button, msg.estop_source),
-                                    time.monotonic())
-
-    def _announce(self) -> None:
-        """Publish the command timeout, and the raised joint-state rate if there is one."""
-        self.timeout_pub.publish(self._timeout_msg)
-        if self._rate_msg is not None:
-            self.rate_pub.publish(self._rate_msg)
 
     def _on_timer(self) -> None:
         called = time.monotonic()
@@ -198,17 +158,17 @@ class ControllerNode(Node):
     def run_period(self, scheduled: float, called: float, skipped: int = 0) -> None:
         """Run the period that was due at ``scheduled`` and began at ``called`` (monotonic s)."""
         self.skipped_periods += skipped
-        if self.robot_monitor is not None:
-            self.loop.set_robot_ready(*self.robot_monitor.check(called))
+        if self.baxter is not None:
+            self.loop.set_robot_ready(*self.baxter.ready(called))
         output = self.loop.step(called)
-        self.publish_command(output.theta_dot)
+        self.command.publish(output.theta_dot)
         published = time.monotonic()
         stamp = self.get_clock().now().to_msg()
         if output.metrics:
-            output.metrics['period_lateness_ms'] = (called - scheduled) * 1e3
-            output.metrics['publish_latency_ms'] = (published - scheduled) * 1e3
-            output.metrics['skipped_periods'] = float(self.skipped_periods)
-            output.metrics['previous_period_busy_ms'] = self.busy_s * 1e3
+            output.metrics[Metric.PERIOD_LATENESS_MS] = (called - scheduled) * 1e3
+            output.metrics[Metric.PUBLISH_LATENCY_MS] = (published - scheduled) * 1e3
+            output.metrics[Metric.SKIPPED_PERIODS] = float(self.skipped_periods)
+            output.metrics[Metric.PREVIOUS_PERIOD_BUSY_MS] = self.busy_s * 1e3
             # desired: at the control time; actual and metrics: at the joint state they
             # were computed from, so an analysis can pair them with it exactly
             measured = Time(nanoseconds=output.input_stamp_ns).to_msg()
@@ -220,8 +180,9 @@ class ControllerNode(Node):
             self.scene.record(called, self.loop.start_time_s, self.loop.start_anchor,
                               output.tool_position_m, output.desired_position_m,
                               output.constraint_position_m,
-                              output.metrics['constraint_error_mm'])
-        self._publish_diagnostics(output)
+                              output.metrics[Metric.CONSTRAINT_ERROR_MM])
+        self.diagnostics.publish(output, self.loop.controller_name, self.loop.fallbacks,
+                                 self.skipped_periods)
         self.busy_s = time.monotonic() - called
 
     def _publish_markers(self) -> None:
@@ -240,7 +201,7 @@ class ControllerNode(Node):
 
     def _on_stop(self, request, response):
         self.loop.stop()
-        self.publish_command(np.zeros(len(self.loop.joints)))
+        self.command.publish_zero()
         response.success = True
         response.message = 'stopped: zero velocity, idle'
         return response
@@ -255,7 +216,7 @@ class ControllerNode(Node):
                 return SetParametersResult(
                     successful=False,
                     reason=f'{parameter.name} is read at start-up; restart the node to change it')
-            if parameter.name in BETWEEN_RUNS and self.loop.mode == 'tracking':
+            if parameter.name in BETWEEN_RUNS and self.loop.mode == Mode.TRACKING:
                 return SetParametersResult(
                     successful=False, reason=f'{parameter.name} changes only between runs; '
                     'call ~/stop first (it takes effect at the next ~/start)')
@@ -275,29 +236,11 @@ class ControllerNode(Node):
             self.get_logger().info(f'parameters changed: {changes}')
 
     # --- messages ------------------------------------------------------------------------
-    def publish_command(self, theta_dot: np.ndarray) -> None:
-        """Publish joint velocities [rad/s] in the ``joints`` order."""
-        velocities = array('d', np.asarray(theta_dot, dtype=float).tobytes())
-        if self._joint_command is not None:            # built once, refilled
-            self._joint_command.command = velocities
-            self.command_pub.publish(self._joint_command)
-            return
-        if self.loop.config.command_type == 'joint_state':
-            msg = JointState(name=list(self.loop.joints), velocity=velocities)
-            msg.header.stamp = self.get_clock().now().to_msg()
-        else:
-            msg = Float64MultiArray(data=velocities)
-        self.command_pub.publish(msg)
-
     def publish_final(self) -> None:
         """On exit: a zero command, Baxter's 100 Hz joint states back, both delivered."""
-        self.publish_command(np.zeros(len(self.loop.joints)))
-        publishers = [self.command_pub]
-        if self._rate_msg is not None:
-            self.rate_pub.publish(UInt16(data=DEFAULT_JOINT_STATE_RATE_HZ))
-            publishers.append(self.rate_pub)
-        for publisher in publishers:
-            publisher.wait_for_all_acked(Duration(seconds=FINAL_ACK_TIMEOUT_S))
+        self.command.publish_zero(wait_for_ack=True)
+        if self.baxter is not None:
+            self.baxter.restore()
 
     # The period's messages are built once and refilled: a message's constructor and its
     # per-element type checks of Python lists cost more than the publication itself;
@@ -312,35 +255,10 @@ class ControllerNode(Node):
         names = tuple(metrics)
         if names != self._metrics_names:       # the set of metrics changes rarely
             self._metrics_names = names
-            self._metrics_msg.name = list(names)
+            self._metrics_msg.name = [str(name) for name in names]
         self._metrics_msg.position = array('d', metrics.values())
         self._metrics_msg.header.stamp = stamp
         self.metrics_pub.publish(self._metrics_msg)
-
-    def _publish_diagnostics(self, output: LoopOutput) -> None:
-        names = tuple(f.name for f in output.faults)
-        key = (output.mode, names)
-        now = now_s(self)
-        if key == self._last_diagnostic[0] and now - self._last_diagnostic[1] < \
-                DIAGNOSTIC_PERIOD_S:
-            return
-        self._last_diagnostic = (key, now)
-        level = 'ok'
-        if output.faults:
-            level = 'error' if any(f.name.is_error for f in output.faults) else 'warn'
-        status = DiagnosticStatus(
-            level=_LEVEL[level], name=f'{self.get_name()}: constrained controller',
-            hardware_id='baxter_right_arm',
-            message=output.mode + ''.join(f'; {f.name}: {f.message}' for f in output.faults))
-        status.values = [KeyValue(key='mode', value=output.mode),
-                         KeyValue(key='controller', value=self.loop.controller_name),
-                         KeyValue(key='faults', value=','.join(names)),
-                         KeyValue(key='fallbacks', value=str(self.loop.fallbacks)),
-                         KeyValue(key='skipped_periods', value=str(self.skipped_periods)),
-                         KeyValue(key='input_age_s', value=f'{output.input_age_s:.4f}')]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(msg)
 
 
 def spin(node: ControllerNode) -> None:
@@ -363,7 +281,7 @@ def spin(node: ControllerNode) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the node until Ctrl-C or SIGTERM; publish zero velocities once before exiting."""
-    return run_node('controller_node', __doc__.strip().split('\n\n')[0],
+    return run_node(CONTROLLER_NODE, __doc__.strip().split('\n\n')[0],
                     CONTROLLER_PARAMETERS, lambda: ControllerNode(own_timer=False),
                     (StartupError,),
                     lambda node: node.publish_final(), argv,

@@ -21,10 +21,10 @@ import numpy as np
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..interface import BASE_FRAME
 from ..runtime.scene import (CONSTRAINT_COLOR, DESIRED_COLOR, GREEN, RED, RGBA, Scene,
                              TOOL_COLOR)
 
-FRAME = 'right_arm_mount'
 LINE_WIDTH_M = 0.002
 SPHERE_DIAMETER_M = 0.02
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)           # quaternion x, y, z, w
@@ -79,7 +79,7 @@ def marker_specs(scene: Scene) -> list[MarkerSpec]:
     ]
 
 
-def marker_array(specs: list[MarkerSpec], stamp: Time, frame: str = FRAME) -> MarkerArray:
+def marker_array(specs: list[MarkerSpec], stamp: Time, frame: str = BASE_FRAME) -> MarkerArray:
     """Build the MarkerArray of ``specs`` (every marker ADD, id 0, never expiring)."""
     markers = []
     for spec in specs:
@@ -124,7 +124,7 @@ class _CdrWriter:
 
 
 def serialize_marker_array(specs: list[MarkerSpec], sec: int, nanosec: int,
-                           frame: str = FRAME) -> bytes:
+                           frame: str = BASE_FRAME) -> bytes:
     """Return the CDR bytes of ``marker_array(specs, Time(sec, nanosec), frame)``."""
     w = _CdrWriter()
     w.pack('I', 4, len(specs))
