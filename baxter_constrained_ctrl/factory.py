@@ -6,7 +6,8 @@ import numpy as np
 
 from .controllers.base import Controller, Gains
 from .controllers.closed_form import ClosedFormController
-from .controllers.qp import QPController
+from .controllers.limits import JointLimits
+from .controllers.qp import QPController, QPSettings
 from .errors import InvalidParameter, SingularConfiguration
 from .model.chain_constraint import ChainConstraint, ConstraintAnchor
 from .model.constrained_jacobian import ConstrainedArm, Evaluation
@@ -39,23 +40,16 @@ def build_controller(config: ControllerConfig, system: ConstrainedArm,
     ``qp_time_limit`` T each (offline runs are not, so that they are reproducible).
     """
     name = name or config.controller
-    arm = system.arm
+    limits = JointLimits.of_arm(system.arm)
     if name == 'closed_form':
         return ClosedFormController(
-            gains_of(config), config.dt_s, speed_limit=arm.speed_limits_rad_s,
-            lower=arm.lower_limits_rad, upper=arm.upper_limits_rad,
+            gains_of(config), config.dt_s, limits,
             singular_sigma_min_m=config.singular_sigma_min, constraint_kp=config.constraint_kp)
     if name == 'qp':
         return QPController(
-            gains_of(config), config.dt_s, n=arm.n, k=system.constraint.k,
-            m=system.constraint.m, speed_box=config.qp_speed_limit,
-            speed_limit=arm.speed_limits_rad_s, lower=arm.lower_limits_rad,
-            upper=arm.upper_limits_rad, qp_lambda=config.qp_lambda, qp_rho=config.qp_rho,
-            scaling=config.scaling, singular_sigma_min_m=config.singular_sigma_min,
-            max_iter=config.qp_max_iter, constraint_kp=config.constraint_kp,
-            self_motion_speed=config.self_motion_speed,
-            self_motion_ramp_s=config.self_motion_ramp,
-            time_limit_s=config.qp_time_limit * config.dt_s if live else 0.0)
+            gains_of(config), config.dt_s, limits, qp_settings(config, live),
+            k=system.constraint.k, m=system.constraint.m,
+            singular_sigma_min_m=config.singular_sigma_min, constraint_kp=config.constraint_kp)
     if name == 'sqp':
         from .controllers.sqp import SQPController
         return SQPController(
@@ -63,6 +57,15 @@ def build_controller(config: ControllerConfig, system: ConstrainedArm,
             qp_lambda=config.qp_lambda, qp_rho=config.qp_rho, scaling=config.scaling,
             singular_sigma_min_m=config.singular_sigma_min)
     raise InvalidParameter(f'controller must be closed_form, qp or sqp, got {name!r}')
+
+
+def qp_settings(config: ControllerConfig, live: bool = False) -> QPSettings:
+    """Return the QP's settings of ``config``; ``live`` limits each solve (``qp_time_limit``)."""
+    return QPSettings(
+        speed_box=config.qp_speed_limit, qp_lambda=config.qp_lambda, qp_rho=config.qp_rho,
+        scaling=config.scaling, max_iter=config.qp_max_iter,
+        self_motion_speed=config.self_motion_speed, self_motion_ramp_s=config.self_motion_ramp,
+        time_limit_s=config.qp_time_limit * config.dt_s if live else 0.0)
 
 
 def constraint_anchor(config: ControllerConfig, system: ConstrainedArm,

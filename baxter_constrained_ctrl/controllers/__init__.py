@@ -2,6 +2,8 @@
 
 from .base import Command, Controller, Gains, Status
 from .closed_form import ClosedFormController
-from .qp import QPController
+from .limits import JointLimits
+from .qp import QPController, QPSettings
 
-__all__ = ['ClosedFormController', 'Command', 'Controller', 'Gains', 'QPController', 'Status']
+__all__ = ['ClosedFormController', 'Command', 'Controller', 'Gains', 'JointLimits',
+           'QPController', 'QPSettings', 'Status']

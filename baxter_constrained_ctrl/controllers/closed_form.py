@@ -14,11 +14,10 @@ limit or cross its angle limit within the period.
 
 from __future__ import annotations
 
-import numpy as np
 
 from .base import Command, Gains, singular_halt, Status
 from .constraint_feedback import constraint_correction
-from .limits import limit
+from .limits import JointLimits
 from ..model._kernels import closed_form_velocity
 from ..model.constrained_jacobian import Evaluation
 from ..trajectory import Trajectory
@@ -31,14 +30,13 @@ class ClosedFormController:
     needs_gradients = False
     gains: Gains
 
-    def __init__(self, gains: Gains, dt_s: float, *, speed_limit: np.ndarray,
-                 lower: np.ndarray, upper: np.ndarray, singular_sigma_min_m: float,
-                 constraint_kp: float = 0.0) -> None:
+    def __init__(self, gains: Gains, dt_s: float, limits: JointLimits, *,
+                 singular_sigma_min_m: float, constraint_kp: float = 0.0) -> None:
+        """``limits``: what every command is scaled into; ``dt_s`` the period T [s]."""
         self.gains = gains
         self.constraint_kp = constraint_kp
         self.dt_s = dt_s
-        self.speed_limit = np.asarray(speed_limit, dtype=float)
-        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        self.limits = limits
         self.singular_sigma_min_m = singular_sigma_min_m
         self.trajectory: Trajectory | None = None
 
@@ -71,15 +69,14 @@ class ClosedFormController:
         command = self.raw_command(evaluation, t)
         if command.status is not Status.SOLVED:
             return command
-        return limit(command.theta_dot, evaluation.q, self.dt_s, self.speed_limit,
-                     self.lower, self.upper)
+        return self.limits.limit(command.theta_dot, evaluation.q, self.dt_s)
 
 
 def fallback_command(fallback: 'ClosedFormController', evaluation: Evaluation, t: float,
-                     box: np.ndarray, reason: str) -> Command:
-    """Section 6's rule when a solver fails: the closed-form command, saturated to ``box``."""
+                     reason: str) -> Command:
+    """Section 6's rule when a solver fails: the closed-form command, saturated to its box."""
     command = fallback.raw_command(evaluation, t)
     if command.status is Status.SINGULAR:
         return command
-    return limit(command.theta_dot, evaluation.q, fallback.dt_s, box, fallback.lower,
-                 fallback.upper, Status.FALLBACK, reason)
+    return fallback.limits.limit(command.theta_dot, evaluation.q, fallback.dt_s,
+                                 Status.FALLBACK, reason)

@@ -20,17 +20,35 @@ the previous solution.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse as sp
 
 from .base import Command, Gains, objective_scales, singular_halt
 from .closed_form import ClosedFormController, fallback_command
 from .constraint_feedback import constraint_correction
-from .limits import limit
+from .limits import JointLimits
 from .osqp_solver import INFINITY, PeriodicQP
 from ..model._kernels import qp_period
 from ..model.constrained_jacobian import Evaluation
 from ..trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class QPSettings:
+    """The QP's own settings (FORMULATION sections 6 and 10); units in the names."""
+
+    speed_box: float = 1.0             # the search box on every joint speed [rad/s]
+    qp_lambda: float = 1e-2            # regularisation lambda on |theta_dot|^2
+    qp_rho: float = 1e12               # weight rho on the error-bound slack |s|^2
+    scaling: str = 'normalized'        # raw | normalized: s_M, s_C
+    max_iter: int = 4000               # OSQP iterations per solve
+    eps: float = 1e-7                  # OSQP's absolute and relative tolerance
+    self_motion_speed: float = 0.0     # v_sm of section 10 [rad/s]; 0 = unbounded
+    self_motion_ramp_s: float = 0.0    # v_sm ramps in over this long from a start [s]
+    time_limit_s: float = 0.0          # of one solve; 0 = none (offline)
+
 
 MIN_SELF_MOTION_SPEED = 1e-6
 """The bound [rad/s] used while the ramp of ``self_motion_speed`` is at 0 (t = 0)."""
@@ -45,39 +63,41 @@ class QPController:
     needs_gradients = True
     gains: Gains
 
-    def __init__(self, gains: Gains, dt_s: float, *, n: int, k: int, m: int,
-                 speed_box: float, speed_limit: np.ndarray, lower: np.ndarray,
-                 upper: np.ndarray, qp_lambda: float, qp_rho: float, scaling: str,
-                 singular_sigma_min_m: float, max_iter: int = 4000,
-                 eps: float = 1e-7, constraint_kp: float = 0.0,
-                 self_motion_speed: float = 0.0, self_motion_ramp_s: float = 0.0,
-                 time_limit_s: float = 0.0) -> None:
+    def __init__(self, gains: Gains, dt_s: float, limits: JointLimits, settings: QPSettings,
+                 *, k: int, m: int, singular_sigma_min_m: float,
+                 constraint_kp: float = 0.0) -> None:
+        """
+        Set the problem up once for ``n`` joints, the chain constraint on joints 1..``k``.
+
+        ``m`` is the constraint's number of rows (1 plane, 2 line, 3 point); ``limits``
+        the arm's; ``dt_s`` the period T [s].
+        """
         self.gains = gains
+        self.settings = settings
         self.constraint_kp = constraint_kp
-        self.self_motion_speed = self_motion_speed
-        self.self_motion_ramp_s = self_motion_ramp_s
-        self.qp_lambda = qp_lambda
+        self.self_motion_speed = settings.self_motion_speed
+        self.self_motion_ramp_s = settings.self_motion_ramp_s
+        self.qp_lambda = settings.qp_lambda
         self.dt_s = dt_s
+        n = limits.n
         self.n, self.k, self.m = n, k, m
-        self.speed_box = np.full(n, float(speed_box))
-        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        self.speed_box = np.full(n, float(settings.speed_box))
+        self.limits = limits.within_box(self.speed_box)     # what a command may reach
         # The QP's angle bounds sit ANGLE_MARGIN inside the limits, so that the solver's
         # tolerance cannot carry a joint past the real limit (checked again by limit()).
-        self._lower_inside = self.lower + ANGLE_MARGIN_RAD
-        self._upper_inside = self.upper - ANGLE_MARGIN_RAD
-        self.speed_limit = np.asarray(speed_limit, dtype=float)
-        self.scaling = scaling
+        inside = limits.inside(ANGLE_MARGIN_RAD)
+        self._lower_inside, self._upper_inside = inside.lower, inside.upper
+        self.scaling = settings.scaling
         self.singular_sigma_min_m = singular_sigma_min_m
-        self._box = np.minimum(self.speed_box, self.speed_limit)   # what a command may reach
         self.fallback = ClosedFormController(
-            gains, dt_s, speed_limit=self._box, lower=lower, upper=upper,
-            singular_sigma_min_m=singular_sigma_min_m, constraint_kp=constraint_kp)
+            gains, dt_s, self.limits, singular_sigma_min_m=singular_sigma_min_m,
+            constraint_kp=constraint_kp)
         self.scale_M = self.scale_C = 1.0
         self.trajectory: Trajectory | None = None
         self.fallbacks = 0
         self.cold_restarts = 0             # periods that needed a second, cold-started solve
-        self.time_limit_s = time_limit_s   # of one solve; 0 = none (offline)
-        self._setup(qp_lambda, qp_rho, max_iter, eps)
+        self.time_limit_s = settings.time_limit_s
+        self._setup(settings.qp_lambda, settings.qp_rho, settings.max_iter, settings.eps)
 
     def _setup(self, qp_lambda: float, qp_rho: float, max_iter: int, eps: float) -> None:
         n, k, m = self.n, self.k, self.m
@@ -185,7 +205,7 @@ class QPController:
         if theta_dot_p is not None:
             theta_dot += p
         # OSQP meets the box to its tolerance; one uniform factor makes it exact.
-        return limit(theta_dot, q, T, self._box, self.lower, self.upper)
+        return self.limits.limit(theta_dot, q, T)
 
     def _regularisation(self, N: np.ndarray, g: np.ndarray, t: float) -> float:
         r"""
@@ -210,4 +230,4 @@ class QPController:
     def _fallback(self, evaluation: Evaluation, t: float, reason: str) -> Command:
         self.fallbacks += 1
         self.fallback.gains = self.gains
-        return fallback_command(self.fallback, evaluation, t, self._box, reason)
+        return fallback_command(self.fallback, evaluation, t, reason)

@@ -21,7 +21,7 @@ from scipy.optimize import minimize
 
 from .base import Command, Gains, objective_scales, Status
 from .closed_form import ClosedFormController, fallback_command
-from .limits import limit
+from .limits import JointLimits
 from ..errors import SingularConfiguration
 from ..model.constrained_jacobian import ConstrainedArm, CONSTRAINT_POINT, Evaluation
 from ..trajectory import Trajectory
@@ -42,9 +42,7 @@ class SQPController:
         self.system = system
         arm = system.arm
         self.n = arm.n
-        self.speed_box = np.minimum(np.full(arm.n, float(speed_box)), arm.speed_limits_rad_s)
-        self.lower, self.upper = arm.lower_limits_rad, arm.upper_limits_rad
-        self.speed_limit = arm.speed_limits_rad_s
+        self.limits = JointLimits.of_arm(arm).within_box(float(speed_box))
         self.qp_lambda, self.qp_rho = qp_lambda, qp_rho
         self.scaling = scaling
         self.singular_sigma_min_m = singular_sigma_min_m
@@ -53,9 +51,8 @@ class SQPController:
         self.trajectory: Trajectory | None = None
         self.fallbacks = 0
         self._previous = np.zeros(arm.n + 3)
-        self.fallback = ClosedFormController(
-            gains, dt_s, speed_limit=self.speed_box, lower=self.lower, upper=self.upper,
-            singular_sigma_min_m=singular_sigma_min_m)
+        self.fallback = ClosedFormController(gains, dt_s, self.limits,
+                                             singular_sigma_min_m=singular_sigma_min_m)
 
     def start(self, evaluation: Evaluation, trajectory: Trajectory) -> None:
         """Track ``trajectory``; with ``normalized`` scaling fix ``s_M, s_C`` from this pose."""
@@ -122,8 +119,7 @@ class SQPController:
             J = self.chain_jacobian(at(x), x[:n])
             return np.hstack((J, np.zeros((J.shape[0], 3))))
 
-        lo = np.maximum((self.lower - q) / T, -self.speed_box)
-        hi = np.minimum((self.upper - q) / T, self.speed_box)
+        lo, hi = self.limits.velocity_bounds(q, T)
         bounds = list(zip(lo, hi)) + [(0.0, None)] * 3
         x0 = np.clip(self._previous, [b[0] for b in bounds],
                      [np.inf if b[1] is None else b[1] for b in bounds])
@@ -139,7 +135,6 @@ class SQPController:
             # Same rule as the QP (section 6): the saturated closed-form command.
             self.fallbacks += 1
             self.fallback.gains = self.gains
-            return fallback_command(self.fallback, evaluation, t, self.speed_box,
-                                    f'SLSQP: {result.message}')
+            return fallback_command(self.fallback, evaluation, t, f'SLSQP: {result.message}')
         self._previous = result.x
-        return limit(result.x[:n], q, T, self.speed_box, self.lower, self.upper)
+        return self.limits.limit(result.x[:n], q, T)
