@@ -221,7 +221,7 @@ class ControllerNode(Node):
                     successful=False, reason=f'{parameter.name} changes only between runs; '
                     'call ~/stop first (it takes effect at the next ~/start)')
             try:
-                value = validate(parameter.name, parameter.value)
+                value = validate(parameter.name, parameter.value, SPECS)
                 if parameter.name == 'controller' and value == 'sqp':
                     raise BaxterCtrlError('controller sqp is an offline reference only')
             except BaxterCtrlError as exc:
@@ -230,7 +230,8 @@ class ControllerNode(Node):
 
     def _apply_parameters(self, parameters) -> None:
         """Apply accepted changes (rclpy calls this only after `_check_parameters` agreed)."""
-        changes = {p.name: validate(p.name, p.value) for p in parameters if p.name in SPECS}
+        changes = {p.name: validate(p.name, p.value, SPECS) for p in parameters
+                   if p.name in SPECS}
         if changes:
             self.loop.update(**changes)
             self.get_logger().info(f'parameters changed: {changes}')

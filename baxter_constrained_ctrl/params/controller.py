@@ -144,7 +144,7 @@ class ControllerConfig:
     def __post_init__(self) -> None:
         merged = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
         for name, value in self.values.items():
-            merged[name] = validate(name, value)
+            merged[name] = validate(name, value, SPECS)
         if merged['constraint_kp'] / merged['rate_hz'] >= 1.0:
             raise InvalidParameter(
                 'constraint_kp T must be < 1 (section 9), got constraint_kp '

@@ -47,15 +47,12 @@ class ParameterSpec:
     dynamic: bool = False              # may change while the node runs
 
 
-def validate(name: str, value: Any,
-             specs: Mapping[str, ParameterSpec] | None = None) -> Any:
+def validate(name: str, value: Any, specs: Mapping[str, ParameterSpec]) -> Any:
     """
     Return ``value`` checked against the spec of ``name``; raise `InvalidParameter`.
 
-    ``specs`` is the node's schema (default: the controller's, `controller.SPECS`).
+    ``specs`` is the node's schema (`controller.SPECS`, `mock.MOCK_SPECS`) by name.
     """
-    if specs is None:
-        from .controller import SPECS as specs
     spec = specs.get(name)
     if spec is None:
         raise InvalidParameter(
