@@ -28,6 +28,7 @@ from rosbags.rosbag2 import Reader
 from .analysis import run_config
 from .bagio import BagWriter, check_bag_directory, TYPESTORE
 from ..errors import BagError
+from ..interface import ROBOT_DESCRIPTION_TOPIC, TOPIC_TYPES
 from ..model.kinematics import ArmModel, KinematicState
 from ..model.urdf_tree import urdf_joints, UrdfJoint
 from ..resources import urdf_path
@@ -99,9 +100,9 @@ def export_bag(bag: str | Path, out: str | Path | None = None,
     counts = {'copied': 0, 'tf': 0, 'joint_states_skipped': 0}
     try:
         topics = {c.topic: c.msgtype for c in reader.connections}
-        has_description = '/robot_description' in topics
+        has_description = ROBOT_DESCRIPTION_TOPIC in topics
         added = {'/tf': TF_TYPE, '/tf_static': TF_TYPE,
-                 '/robot_description': 'std_msgs/msg/String'}
+                 ROBOT_DESCRIPTION_TOPIC: TOPIC_TYPES[ROBOT_DESCRIPTION_TOPIC]}
         with BagWriter(out, {**added, **topics}) as writer:
             first = True
             for connection, t_ns, raw in reader.messages():
@@ -114,8 +115,8 @@ def export_bag(bag: str | Path, out: str | Path | None = None,
                                config.constraint_offset)]
                     writer.write_message('/tf_static', t_ns, _T[TF_TYPE](transforms=static))
                     if not has_description:
-                        writer.write_message('/robot_description', t_ns,
-                                             _T['std_msgs/msg/String'](
+                        writer.write_message(ROBOT_DESCRIPTION_TOPIC, t_ns,
+                                             _T[TOPIC_TYPES[ROBOT_DESCRIPTION_TOPIC]](
                                                  data=urdf_path().read_text()))
                 writer.write(connection.topic, t_ns, raw)
                 counts['copied'] += 1

@@ -25,6 +25,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ..errors import InvalidInput, ModelError, StaleStateError
+from ..interface import BASE_FRAME
 from ..resources import urdf_path
 
 ARM_JOINTS: tuple[str, ...] = (
@@ -32,7 +33,7 @@ ARM_JOINTS: tuple[str, ...] = (
 """Baxter's right-arm joints in the paper's order 1..7."""
 
 ARM_LINKS: tuple[str, ...] = (
-    'right_arm_mount', 'right_upper_shoulder', 'right_lower_shoulder', 'right_upper_elbow',
+    BASE_FRAME, 'right_upper_shoulder', 'right_lower_shoulder', 'right_upper_elbow',
     'right_lower_elbow', 'right_upper_forearm', 'right_lower_forearm', 'right_wrist',
     'right_hand')
 """Link frames from the mount to the hand, named as Baxter names them."""

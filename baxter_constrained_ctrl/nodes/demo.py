@@ -20,6 +20,7 @@ import yaml
 
 from .processes import NODES, start_node, stop_node
 from ..errors import BaxterCtrlError
+from ..interface import private_name, START_SERVICE
 from ..params import ControllerConfig, two_node_parameters
 from ..resources import config_path
 
@@ -117,7 +118,7 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
     started = time.monotonic()
     deadline = started + duration_s + STARTUP_TIMEOUT_S
     last_report = started
-    start_client = recorder.create_client(Trigger, '/controller_node/start')
+    start_client = recorder.create_client(Trigger, private_name(START_SERVICE))
     start_future = None               # a ~/start call not answered yet
     asked = False                     # the first ~/start was sent
     handled = restarts = 0            # stops of tracking dealt with; restarts made

@@ -7,27 +7,14 @@ It subscribes with ``raw=True``, so messages go to the bag exactly as they cross
 
 from __future__ import annotations
 
-from baxter_core_msgs.msg import AssemblyState, JointCommand
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, String
-from visualization_msgs.msg import MarkerArray
 
+from .messages import message_class
 from ..bagtools.bagio import BagWriter, LATCHED_TOPICS
 from ..interface import (DIAGNOSTICS_TOPIC, JOINT_STATE_TOPIC, TOPIC_TYPES,
                          VELOCITY_COMMAND_TOPIC)
-
-_TYPES = {'sensor_msgs/msg/JointState': JointState,
-          'std_msgs/msg/Float64MultiArray': Float64MultiArray,
-          'geometry_msgs/msg/PointStamped': PointStamped,
-          'diagnostic_msgs/msg/DiagnosticArray': DiagnosticArray,
-          'baxter_core_msgs/msg/JointCommand': JointCommand,
-          'baxter_core_msgs/msg/AssemblyState': AssemblyState,
-          'std_msgs/msg/String': String,
-          'visualization_msgs/msg/MarkerArray': MarkerArray}
 
 
 class BagRecorder(Node):
@@ -51,7 +38,7 @@ class BagRecorder(Node):
         for topic, type_name in topics.items():
             durability = (DurabilityPolicy.TRANSIENT_LOCAL if topic in LATCHED_TOPICS
                           else DurabilityPolicy.VOLATILE)    # /robot_description: latched
-            self.create_subscription(_TYPES[type_name], topic, self._make_callback(topic),
+            self.create_subscription(message_class(type_name), topic, self._make_callback(topic),
                                      QoSProfile(depth=1000, durability=durability), raw=True)
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
