@@ -14,7 +14,7 @@ import time
 
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
 from baxter_constrained_ctrl.errors import BagError
-from baxter_constrained_ctrl.nodes.ros_common import STOP_DEADLINE_S
+from baxter_constrained_ctrl.nodes.lifecycle import STOP_DEADLINE_S
 from helpers import record_row
 import pytest
 
@@ -144,7 +144,7 @@ def test_the_demo_s_nodes_die_with_it_even_by_sigkill(tmp_path):
 
 STUCK_SHUTDOWN = """
 import time
-from baxter_constrained_ctrl.nodes.ros_common import init_without_signal_handlers, STOP_REQUESTED
+from baxter_constrained_ctrl.nodes.lifecycle import init_without_signal_handlers, STOP_REQUESTED
 init_without_signal_handlers([], interrupt_raises=False)
 print('ready', flush=True)
 while not STOP_REQUESTED.is_set():

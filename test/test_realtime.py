@@ -7,10 +7,10 @@ import subprocess
 import sys
 import threading
 
-from baxter_constrained_ctrl.nodes.ros_common import configure_realtime
-from baxter_constrained_ctrl.runtime import realtime
-from baxter_constrained_ctrl.runtime.realtime import (apply_realtime, deadline_floor,
-                                                      FixedWork, parse_cpus)
+from baxter_constrained_ctrl.nodes.executors import configure_realtime
+from baxter_constrained_ctrl.runtime import floor, realtime
+from baxter_constrained_ctrl.runtime.floor import deadline_floor, FixedWork
+from baxter_constrained_ctrl.runtime.realtime import apply_realtime, parse_cpus
 import pytest
 
 
@@ -141,7 +141,7 @@ def test_the_fixed_work_is_calibrated_from_the_median_pass():
 
 
 def test_the_floor_runs_as_a_bare_script_of_the_standard_library():
-    out = subprocess.run([sys.executable, str(Path(realtime.__file__)), '--rate', '1000',
+    out = subprocess.run([sys.executable, str(Path(floor.__file__)), '--rate', '1000',
                           '--duration', '0.05', '--work-ms', '0.1'], capture_output=True,
                          text=True, check=True, timeout=30)
     result = json.loads(out.stdout)

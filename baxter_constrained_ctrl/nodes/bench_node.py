@@ -7,9 +7,9 @@ reads its per-period metrics from DDS: how often a period starts late by more th
 of the period, the time from the start of a period to the publication of its command, the
 step, the largest gap between two published commands, and the age of the joint state each
 command was computed from. Beside the nodes, over the same seconds, a bare deadline
-sleeper (`runtime.realtime`, in the controller's scheduling class) measures the machine's
+sleeper (`runtime.floor`, in the controller's scheduling class) measures the machine's
 floor: what the same schedule gets on this machine, and how long a fixed computation the
-size of the controller's median step takes on it (`realtime.FixedWork`).
+size of the controller's median step takes on it (`floor.FixedWork`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from ..offline.live_timing import (arrival_gaps, first_periods, floor_summary,
                                    format_node_bench, METRIC_KEYS, summarize)
 from ..params import load_config, SPECS, two_node_parameters
 from ..resources import config_path
-from ..runtime import realtime
+from ..runtime import floor
 
 __all__ = ['bench_node', 'format_node_bench']
 
@@ -90,7 +90,7 @@ def _parameter_document(config_file: Path, controller_name: str, rate_hz: float,
 def _start_floor(rate_hz: float, duration_s: float, controller: dict,
                  work_ms: float) -> subprocess.Popen:
     """Start the deadline sleeper, doing ``work_ms`` of fixed work, as the controller runs."""
-    command = [sys.executable, realtime.__file__, '--rate', str(rate_hz),
+    command = [sys.executable, floor.__file__, '--rate', str(rate_hz),
                '--duration', str(duration_s), '--work-ms', f'{work_ms:.4f}',
                '--thread-priority', str(controller['thread_priority'])]
     if controller['lock_memory']:

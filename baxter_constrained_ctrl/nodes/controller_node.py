@@ -39,10 +39,12 @@ from visualization_msgs.msg import MarkerArray
 from .baxter_interface import BaxterInterface
 from .command_port import CommandPort
 from .diagnostics import Diagnostics
+from .executors import configure_realtime, serving
+from .lifecycle import run_node, running
 from .markers import marker_specs, serialize_marker_array
+from .parameters import declare_all
 from .periodic import QuietCollector, QuietTasks, spin_periodic
-from .ros_common import (configure_realtime, declare_all, LATCHED, run_node, running, serving,
-                         stamp_ns)
+from .ros_common import LATCHED, stamp_ns
 from ..errors import BaxterCtrlError
 from ..interface import (BASE_FRAME, CONTROLLER_NODE, DESIRED_TOPIC, MARKERS_TOPIC, Metric,
                          METRICS_TOPIC, ROBOT_DESCRIPTION_TOPIC, START_SERVICE, STOP_SERVICE,

@@ -32,8 +32,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, UInt16
 
+from .executors import spin_until_stopped
+from .lifecycle import run_node
 from .messages import command_message
-from .ros_common import declare_all, LATCHED, run_node, spin_until_stopped
+from .parameters import declare_all
+from .ros_common import LATCHED
 from ..errors import BaxterCtrlError, InvalidInput
 from ..interface import command_topic_for, MOCK_NODE
 from ..model.kinematics import ARM_JOINTS, ArmModel

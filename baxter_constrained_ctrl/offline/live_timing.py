@@ -9,7 +9,7 @@ gap between two published commands is taken from the controller's own clock: a p
 command went out at ``scheduled + publish_latency``, and ``scheduled = t - lateness``
 (``t_s`` is the period's start on the trajectory's clock). A pair of metrics messages with
 a period between them that neither ran nor was skipped lost a message on the way and is
-not counted. `floor_summary` reads what `runtime.realtime.deadline_floor` printed.
+not counted. `floor_summary` reads what `runtime.floor.deadline_floor` printed.
 """
 
 from __future__ import annotations

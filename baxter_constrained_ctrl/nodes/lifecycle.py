@@ -1,0 +1,141 @@
+"""
+A node's life as ``main()`` runs it: --help, start-up refusal, signals, a bounded stop.
+
+Nodes are started with rclpy's own signal handling off, so that SIGINT and SIGTERM
+reach the node's ``finally`` block while the context is still valid and a last zero
+command can still be published; a stop that hangs in rclpy's shutdown ends the process
+after `STOP_DEADLINE_S`.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+from pathlib import Path
+import signal
+import sys
+import threading
+from typing import Callable, Iterable
+
+import rclpy
+from rclpy.exceptions import NameValidationException, ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from .parameters import print_help, wants_help
+from ..errors import BaxterCtrlError
+from ..params import ParameterSpec
+
+
+STOP_REQUESTED = threading.Event()
+"""Set by SIGINT or SIGTERM in a node started by `run_node`."""
+STOP_DEADLINE_S = 5.0
+"""A node told to stop exits within this long [s], even if rclpy's shutdown hangs."""
+
+
+def _exit_after_deadline() -> None:
+    """
+    Start the stop's deadline: `os._exit` if the process is still there after it.
+
+    A normal stop takes under a second here (last zero command, node and context
+    destroyed); rclpy's executor and context shutdown is known to hang now and then (a
+    node outlived the killed demo by 15 s in 2 of about 10 full test runs). A controller
+    told to stop must not linger; the arm itself stops on its command timeout.
+    """
+    def exit_now() -> None:
+        print(f'{Path(sys.argv[0]).name}: not stopped {STOP_DEADLINE_S:g} s after the stop '
+              'request (rclpy shutdown hung); exiting', file=sys.stderr, flush=True)
+        os._exit(1)
+    timer = threading.Timer(STOP_DEADLINE_S, exit_now)
+    timer.daemon = True                # a stop that finishes in time ends the process
+    timer.start()
+
+
+def init_without_signal_handlers(argv: list[str] | None, interrupt_raises: bool = True) -> None:
+    """
+    Initialise rclpy; SIGINT and SIGTERM set `STOP_REQUESTED`.
+
+    With ``interrupt_raises`` they also raise KeyboardInterrupt, which ends ``rclpy.spin``;
+    a node that runs its own loop polls `STOP_REQUESTED` instead, so that the exception
+    never has to cross rclpy's C++ executor.
+    """
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+
+    def interrupt(signum, frame):
+        if not STOP_REQUESTED.is_set():
+            STOP_REQUESTED.set()
+            _exit_after_deadline()
+        if interrupt_raises:
+            raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGTERM, interrupt)
+    signal.signal(signal.SIGHUP, interrupt)      # the terminal closed: stop like Ctrl-C
+
+
+def running(node: Node) -> bool:
+    """Return whether ``node`` should keep going: its context is up, no stop was asked."""
+    return node.context.ok() and not STOP_REQUESTED.is_set()
+
+
+STARTUP_ERRORS = (ParameterException, NameValidationException, BaxterCtrlError)
+"""What a node's start-up raises for bad parameters: refused with the reason, exit 2."""
+
+
+def run_node(prog: str, summary: str, specs: Iterable[ParameterSpec],
+             make_node: Callable[[], Node], startup_errors: tuple,
+             before_exit: Callable[[Node], None] | None = None,
+             argv: list[str] | None = None,
+             spin: Callable[[Node], None] = rclpy.spin, interrupt_raises: bool = True) -> int:
+    """
+    Run a node as ``main()`` does: --help, start-up refusal, spin, clean exit.
+
+    Returns the exit status: 0, or 2 when the node refuses to start (``startup_errors``),
+    with the reason on stderr. ``before_exit`` runs while the context is still valid (the
+    controller publishes its last zero command there). ``spin`` runs the node
+    (``rclpy.spin`` unless the node keeps its own time; such a ``spin`` returns once
+    `STOP_REQUESTED` is set, and is run with ``interrupt_raises=False``).
+    """
+    try:
+        if wants_help(argv):
+            print_help(prog, summary, specs)
+            return 0
+        init_without_signal_handlers(argv, interrupt_raises)
+    except (_rclpy.RCLError, _rclpy.RCLInvalidROSArgsError, _rclpy.UnknownROSArgsError) as exc:
+        # a bad --ros-args: a missing or invalid --params-file, -p name:= with no value
+        print(f'{prog}: refusing to start: {str(exc).splitlines()[0]}', file=sys.stderr)
+        return 2
+    try:
+        node = make_node()
+    except startup_errors + STARTUP_ERRORS as exc:
+        print(f'{prog}: refusing to start: {" ".join(str(exc).split())}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    except KeyboardInterrupt:          # Ctrl-C while starting: nothing was commanded yet
+        print(f'{prog}: interrupted while starting', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 130
+    # Everything built so far (modules, model, compiled kernels) lives as long as the
+    # process: keep the garbage collector from re-scanning it, which took tens of ms in
+    # a full collection and stalled a period now and then.
+    gc.collect()
+    gc.freeze()
+    try:
+        spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if before_exit is not None:
+            try:
+                before_exit(node)
+            except Exception:  # noqa: B902 - the context may already be gone
+                pass
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+__all__ = ['init_without_signal_handlers', 'run_node', 'running', 'STARTUP_ERRORS',
+           'STOP_DEADLINE_S', 'STOP_REQUESTED']
