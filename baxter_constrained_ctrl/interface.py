@@ -111,6 +111,7 @@ class Metric(StrEnum):
     T_S = 't_s'
     ALPHA = 'alpha'
     FALLBACKS = 'fallbacks'
+    PAUSED_S = 'paused_s'
     # added by the node: the period's timing on the wall clock
     PERIOD_LATENESS_MS = 'period_lateness_ms'
     PUBLISH_LATENCY_MS = 'publish_latency_ms'

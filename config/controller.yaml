@@ -37,7 +37,7 @@ controller_node:
     self_motion_speed: 0.5          # QP self-motion bound [rad/s]; 0 = unbounded (paper)
     self_motion_ramp: 2.0           # ... ramped in over this long from the start [s]
     joint_state_topic: /robot/joint_states
-    command_topic: ''               # '' = the command type's default topic (params.COMMAND_TOPICS)
+    command_topic: ''               # '' = the command type's default topic (interface.COMMAND_TOPICS)
     command_type: float64_array     # float64_array | joint_state | baxter_joint_command
     baxter_command_timeout: 0.2     # baxter_joint_command only (see config/baxter.yaml) [s]
     command_timeout_topic: /robot/limb/right/joint_command_timeout
@@ -49,7 +49,9 @@ controller_node:
     lock_memory: false              # mlockall (README, real-time scheduling)
     cpu_affinity: ''                # CPUs of the control thread, e.g. '1'; '' = any
     joint_state_timeout: 0.1
-    autostart: true
+    autostart: true                 # start the first run on the first joint state
+    resume_timeout: 1.0             # a paused run resumes by itself within this long [s]
+    path_tolerance: 0.005           # ... with the tool this close to its path [m]
     delay_compensation: true        # compute for where the arm will be (section 11)
     command_latency: 0.0            # period start -> command acting on the arm [s]
 

@@ -58,27 +58,77 @@ def test_after_stop_stale_input_does_not_restart_tracking(loop_factory):
     assert loop.mode is Mode.TRACKING
 
 
-def test_stale_input_while_tracking_restarts_from_the_new_pose(loop_factory):
+def test_stale_input_pauses_the_task_and_fresh_input_resumes_it_on_the_same_path(
+        loop_factory):
     loop = loop_factory(autostart=True)
     feed(loop, THETA0, 0.0, 3)
-    out = loop.step(1.0)
-    assert FaultName.STALE_INPUT in [f.name for f in out.faults] and loop.mode is Mode.IDLE
-    moved = np.array(THETA0) + 0.05
-    feed(loop, moved, 2.0, 2)
-    assert loop.mode is Mode.TRACKING
-    np.testing.assert_array_equal(loop.start_pose_rad, moved)
+    out = loop.step(0.5)                                # no joint state for 0.48 s
+    assert FaultName.STALE_INPUT in [f.name for f in out.faults] and loop.mode is Mode.PAUSED
+    assert np.all(out.theta_dot == 0.0)
+    paused_at = loop.task_time_s(0.5)
+    assert loop.task_time_s(0.9) == paused_at           # the task's clock stands still
+    out = feed(loop, THETA0, 0.9, 2)                    # back within resume_timeout
+    assert loop.mode is Mode.TRACKING and not out[-1].faults
+    np.testing.assert_array_equal(loop.start_pose_rad, THETA0)   # the same run
+    assert out[0].metrics['t_s'] == pytest.approx(paused_at)     # on from where it stood
+    assert out[0].metrics['paused_s'] == pytest.approx(0.9 - 0.5)
 
 
-def test_a_disabled_robot_stops_tracking_until_start(loop_factory):
+def test_a_pause_longer_than_resume_timeout_halts_until_start(loop_factory):
+    loop = loop_factory(autostart=True, resume_timeout=0.5)
+    feed(loop, THETA0, 0.0, 3)
+    loop.step(0.2)
+    out = feed(loop, THETA0, 1.0, 3)                    # back 0.8 s after the pause
+    assert loop.mode is Mode.IDLE and np.all(out[-1].theta_dot == 0.0)
+    held = [f for f in out[-1].faults if f.name == FaultName.STALE_INPUT]
+    assert held and 'resume_timeout' in held[0].message and '~/start' in held[0].message
+    assert loop.start(1.03) == ''                       # a new run, from the pose now
+    out = feed(loop, THETA0, 1.04, 2)
+    assert loop.mode is Mode.TRACKING and not out[-1].faults
+    assert out[-1].metrics['t_s'] < 0.05                # from its beginning, asked for
+
+
+def test_a_paused_task_does_not_resume_where_the_arm_was_moved_away(loop_factory):
     loop = loop_factory(autostart=True)
     feed(loop, THETA0, 0.0, 3)
+    loop.step(0.3)
+    moved = np.array(THETA0) + 0.05                     # ~5 cm of tool motion
+    out = feed(loop, moved, 0.5, 2)
+    assert loop.mode is Mode.IDLE and np.all(out[-1].theta_dot == 0.0)
+    reason = ' '.join(f.message for f in out[-1].faults)
+    assert 'cannot resume: the tool is' in reason and 'path_tolerance 5 mm' in reason
+    np.testing.assert_array_equal(loop.start_pose_rad, THETA0)   # no restart by itself
+
+
+def test_after_an_e_stop_only_start_resumes_whatever_autostart_says(loop_factory):
+    loop = loop_factory(autostart=True)
+    feed(loop, THETA0, 0.0, 3)
+    loop.step(0.33)                                     # joint states stop: paused
     loop.set_robot_ready(False, 'e-stop pressed')
-    out = feed(loop, THETA0, 0.1, 1)[-1]
-    assert loop.mode is Mode.IDLE and FaultName.ROBOT_DISABLED in [f.name for f in out.faults]
-    assert FaultName.ROBOT_DISABLED.is_error and not FaultName.SPEED_SCALED.is_error
-    loop.set_robot_ready(True)
-    feed(loop, THETA0, 0.2, 3)
-    assert loop.mode is Mode.IDLE                       # no automatic restart
+    feed(loop, THETA0, 0.4, 3)                          # states back, robot e-stopped
+    loop.set_robot_ready(True)                          # released and enabled again
+    out = feed(loop, THETA0, 0.5, 20)
+    assert loop.mode is Mode.IDLE
+    assert all(np.all(o.theta_dot == 0.0) for o in out)
+    assert FaultName.ROBOT_DISABLED in [f.name for f in out[-1].faults]
+    assert loop.start(0.7) == '' and loop.mode is Mode.TRACKING
+
+
+def test_interleaved_invalid_states_stop_the_task_clock_no_catch_up(loop_factory):
+    loop = loop_factory(autostart=True, trajectory='hold')   # the arm here does not move
+    feed(loop, THETA0, 0.0, 3)
+    tracked = 0
+    for i in range(3, 300):                             # 3 s, every other state invalid
+        now = i * PERIOD
+        if i % 2:
+            loop.on_joint_state(loop.joints, [np.nan] * 7, int(now * 1e9), now)
+        else:
+            loop.on_joint_state(loop.joints, THETA0, int(now * 1e9), now)
+        tracked += bool(loop.step(now).metrics)
+    out = feed(loop, THETA0, 3.0, 1)[-1]
+    assert loop.mode is Mode.TRACKING
+    # the path advanced only in the periods that tracked, never during the halts
+    assert out.metrics['t_s'] == pytest.approx((3 + tracked) * PERIOD, abs=1e-9)
 
 
 def test_switching_controller_while_tracking_keeps_tracking(loop_factory):
@@ -120,8 +170,8 @@ def test_a_state_older_than_a_period_is_moved_on_by_each_command_that_acted():
 
 
 def test_at_500_hz_on_100_hz_joint_states_the_qp_tracks_within_the_bound():
-    # issue 14's finding: moving a 10 ms old state on by the last command alone gave
-    # 3.6 mm and 177 fallbacks in 20 s; what the arm reached is judged (plant metrics)
+    # moving a 10 ms old state on by the last command alone gave 3.6 mm and 177
+    # fallbacks in 20 s; what the arm reached is judged (plant metrics)
     config = load_config(None, {'rate_hz': 500.0, 'duration': 6.0})
     report = simulate_plant(config, 'qp', 'kinematic', PlantTiming(publish_rate_hz=100.0))
     assert report.fallbacks == 0

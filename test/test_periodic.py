@@ -259,3 +259,22 @@ def test_housekeeping_that_never_fits_runs_a_fifth_of_its_period_late_at_most():
     lateness = [started - scheduled for scheduled, started, _ in calls]
     assert 0.5e-3 < max(lateness) <= 1e-3 + 1e-9
     assert all(skipped == 0 for _, _, skipped in calls)
+
+
+def test_a_period_late_after_a_stall_first_takes_what_arrived_meanwhile():
+    clock = SimClock()
+    start = clock.now
+    # joint states every period; the first period stalls the loop for 10 periods
+    executor = FakeExecutor(clock, [start + (k + 0.5) * PERIOD for k in range(1, 14)])
+    seen = []
+
+    def on_period(scheduled, started, skipped):
+        seen.append((skipped, len(executor.ran_at), started))
+        clock.now += 10.2 * PERIOD if len(seen) == 1 else 0.1 * PERIOD
+    spin_periodic(executor, PERIOD, on_period, lambda: len(seen) < 3, clock=clock,
+                  sleep=clock.sleep)
+    skipped, taken, started = seen[1]
+    assert skipped >= 9
+    # every state that arrived during the stall ran before the late period computed
+    assert taken == sum(1 for t in [start + (k + 0.5) * PERIOD for k in range(1, 14)]
+                        if t <= started)

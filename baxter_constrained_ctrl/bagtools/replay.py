@@ -81,23 +81,24 @@ def replay_run(data, config: ControllerConfig) -> dict:
     latency = acting_latency_s(config)
     history = CommandHistory.for_config(config)
     halts = _halts(data, tracking, joints, T)
+    clock = _loop_clock
     for k, (stamp, m) in enumerate(tracking):
         if k in halts:                      # zeros from the first halted period on
-            history.record(tracking[k - 1][1][Metric.T_S] + T + latency, None)
+            history.record(clock(tracking[k - 1][1]) + T + latency, None)
         # section 11, as the live loop did: the lag it predicted over is in the metrics
         lag = m.get(Metric.PREDICTION_LAG_MS, 0.0) * 1e-3 if config.delay_compensation else 0.0
         executed = _executed(m, joints)          # what the arm got
         if stamp in data.states:                 # else its joint state was not recorded
             try:
                 outcome = compute_period(system, controller, history, anchor,
-                                         data.states[stamp][0], clock_s=m[Metric.T_S],
+                                         data.states[stamp][0], clock_s=clock(m),
                                          t_s=m[Metric.T_S], lag_s=lag, latency_s=latency)
             except SingularConfiguration:
                 outcome = None
             if outcome is not None:
                 replayed.append(outcome.command.theta_dot)
                 recorded.append(executed)
-        history.record(m[Metric.T_S] + latency, executed)
+        history.record(clock(m) + latency, executed)
     difference = np.array(replayed) - np.array(recorded)
     return {
         'periods': len(replayed), 'controller': controller.name, 'alpha': config.alpha,
@@ -106,6 +107,11 @@ def replay_run(data, config: ControllerConfig) -> dict:
         'max_abs_recorded_rad_s': float(np.abs(np.array(recorded)).max()),
         'runs': max(len(starts), 1), 'runs_replayed': 1,
     }
+
+
+def _loop_clock(m: dict) -> float:
+    """Return a period's time on the loop's clock from the start [s]: path time + paused."""
+    return m[Metric.T_S] + m.get(Metric.PAUSED_S, 0.0)
 
 
 def _executed(m: dict, joints: list[str]) -> np.ndarray:
@@ -129,7 +135,7 @@ def _halts(data, tracking: list[tuple[int, dict]], joints: list[str], T: float) 
     zeros = [t_ns for t_ns, command in data.commands if not np.any(command)]
 
     def scheduled(m: dict) -> float:
-        return m[Metric.T_S] - m.get(Metric.PERIOD_LATENESS_MS, 0.0) * 1e-3
+        return _loop_clock(m) - m.get(Metric.PERIOD_LATENESS_MS, 0.0) * 1e-3
 
     halts = set()
     for k in range(1, len(tracking)):

@@ -31,6 +31,8 @@ from ..runtime.realtime import reduce_timer_slack
 
 STARVED_PERIODS = 2
 """After this many periods in a row without quiet time, callbacks run anyway (one)."""
+LATE_DRAIN_CALLBACKS = 16
+"""A period late by a period or more first runs up to this many queued callbacks."""
 OVERRUN_WARNING_INTERVAL_S = 1.0
 """Skipped periods are reported at most this often, with their count."""
 
@@ -209,6 +211,13 @@ def spin_periodic(executor: Executor, period_s: float,
             sleep(remaining)
         started = clock()
         skipped = max(math.floor((started - scheduled) / period_s), 0)
+        if skipped:
+            # late by a period or more (an overrun, a stall of the machine): what arrived
+            # meanwhile is still queued; take it first, or the period judges it stale
+            for _ in range(LATE_DRAIN_CALLBACKS):
+                executor.spin_once(timeout_sec=0.0)
+            started = clock()
+            skipped = max(math.floor((started - scheduled) / period_s), 0)
         scheduled += skipped * period_s
         on_period(scheduled, started, skipped)
         scheduled += period_s

@@ -31,7 +31,7 @@ class BagRecorder(Node):
         self.finished = False             # the controller reported mode 'done'
         self.mode = ''                    # the controller's mode in its last diagnostic
         self.faults: set[str] = set()        # the faults of the last diagnostic
-        self.stops: list[set[str]] = []      # each change from tracking: its faults
+        self.stops: list[set[str]] = []      # each halt of a run (to idle): its faults
         self.robot_ready = False          # the controller's last diagnostic: no robot_disabled
         self.heard: set[str] = set()
         self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, 10)
@@ -48,7 +48,7 @@ class BagRecorder(Node):
                 continue
             self.finished |= values['mode'] == 'done'
             names = set(filter(None, values.get('faults', '').split(',')))
-            if self.mode == 'tracking' and values['mode'] != 'tracking':
+            if self.mode in ('tracking', 'paused') and values['mode'] == 'idle':
                 self.stops.append(names)
             self.mode, self.faults = values['mode'], names
             self.robot_ready = 'robot_disabled' not in names

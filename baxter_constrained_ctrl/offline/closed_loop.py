@@ -119,7 +119,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         theta_dot = output.theta_dot
         if output.mode == TRACKING and output.metrics:
             step_times.append(time.perf_counter() - started)
-            t_traj = t - loop.start_time_s
+            t_traj = loop.task_time_s(t)
             actual = loop.system.evaluate(arm_plant.q, False, loop.anchor)
             if metrics.samples == 0:
                 metrics.anchor(loop.start_anchor)

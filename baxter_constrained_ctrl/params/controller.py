@@ -124,7 +124,13 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        "(sched_setaffinity); '' = any"),
     _S('joint_state_timeout', 0.1, 'joint states older than this are stale: zero command [s]',
        lo=0.0, hi=10.0, positive=True),
-    _S('autostart', True, 'start tracking as soon as the first valid joint state arrives'),
+    _S('autostart', True, 'start the first run as soon as the first valid joint state '
+       'arrives (only the first: a task never restarts from its beginning by itself)'),
+    _S('resume_timeout', 1.0, 'a run paused by a halt (stale or invalid input, a singular '
+       'pose) resumes by itself on its path if the halt clears within this long; later, '
+       'only ~/start begins again [s]', lo=0.0, hi=60.0),
+    _S('path_tolerance', 0.005, 'a paused run resumes only with the tool within this '
+       'distance of where its path stood [m]', lo=0.0, hi=1.0, positive=True),
     _S('delay_compensation', True, 'compute for where the arm will be: evaluate at '
        'theta_m + theta_dot_last (t_now - t_m + command_latency), clamped to the limits, '
        'and sample the trajectory at that instant (FORMULATION section 11; live loop and '

@@ -31,7 +31,7 @@ from ..model.chain_constraint import ConstraintAnchor
 from ..params import ControllerConfig
 from ..trajectory import Trajectory
 
-IDLE, TRACKING, DONE = Mode.IDLE, Mode.TRACKING, Mode.DONE
+IDLE, TRACKING, PAUSED, DONE = Mode.IDLE, Mode.TRACKING, Mode.PAUSED, Mode.DONE
 
 
 class LoopOutput(NamedTuple):
@@ -78,7 +78,7 @@ class ControlLoop:
         build_trajectory(config, np.zeros(3))
         warm_up(config, self.system)
         self.gate = InputGate(self.joints, self.system.arm, config.joint_state_timeout)
-        self.supervisor = Supervisor(config.autostart)
+        self.supervisor = Supervisor(config.autostart, config.resume_timeout)
         self._history = CommandHistory.for_config(config)   # what the arm executes (11)
         self._run: Run | None = None
 
@@ -197,6 +197,13 @@ class ControlLoop:
         """Return the time [s] (the caller's clock) at which tracking last started."""
         return 0.0 if self._run is None else self._run.start_s
 
+    def task_time_s(self, now_s: float) -> float:
+        """Return the run's time on its path at ``now_s`` [s]: the clock stops while paused."""
+        supervisor = self.supervisor
+        if supervisor.paused_s is not None:
+            now_s = supervisor.paused_s
+        return now_s - self.start_time_s - supervisor.paused_total_s
+
     # --- one period ----------------------------------------------------------------------
     def step(self, now_s: float) -> LoopOutput:
         """Compute this period's command (zeros unless tracking on fresh, valid input)."""
@@ -204,17 +211,19 @@ class ControlLoop:
         latest = self.gate.latest
         age = self.gate.age_s(now_s)
         stamp = -1 if latest is None else latest.stamp_ns
-        faults = self.supervisor.review(self.gate.fault, self.gate.stale_fault(now_s))
+        faults = self.supervisor.review(self.gate.fault, self.gate.stale_fault(now_s), now_s)
         if self.supervisor.may_autostart(faults):
-            # the one automatic start: the first run, or after stale input; its failure
-            # is a fault like any other
+            # the one automatic start, of the first run; its failure is a fault like any
+            # other
             why = self.start(now_s)
             if why:
                 faults.append(Fault(FaultName.START_FAILED, why))
+        if self.mode == PAUSED and not faults:
+            self._resume(now_s)
         if self.mode != TRACKING or faults:
             return self._halt(faults, age, stamp, now_s)
         run = self._run
-        t = now_s - run.start_s
+        t = self.task_time_s(now_s)
         if t > run.trajectory.duration_s:
             self.supervisor.mode = DONE
             return self._halt(faults, age, stamp, now_s)
@@ -228,19 +237,22 @@ class ControlLoop:
                 latest.q, False, run.anchor)
         except SingularConfiguration as exc:
             faults.append(Fault(FaultName.NEAR_SINGULARITY, str(exc)))
-            return self._halt(faults, age, stamp, now_s)
+            return self._halt(faults, age, stamp, now_s, pause=True)
         command = outcome.command
         if command.status is Status.FALLBACK:
             self.fallbacks += 1
         faults.extend(command_faults(command, evaluation, self.system.arm, self.joints))
         theta_dot = command.theta_dot
+        if command.status is Status.SINGULAR:         # a zero command: the task waits
+            self.supervisor.pause(now_s)
         if not np.all(np.isfinite(theta_dot)):        # never publish a NaN
             faults.append(Fault(FaultName.INVALID_INPUT,
                                 'controller produced a non-finite command'))
-            return self._halt(faults, age, stamp, now_s)
+            return self._halt(faults, age, stamp, now_s, pause=True)
         self._history.record(outcome.acting_s, theta_dot)
         # reported: the measured pose against the path at the instant it was measured
-        p_d = run.trajectory.sample(latest.measured_s - run.start_s).position_m
+        t_m = latest.measured_s - run.start_s - self.supervisor.paused_total_s
+        p_d = run.trajectory.sample(t_m).position_m
         error = p_d - measured.tool_position_m
         deviation = run.start_anchor.deviation_m(measured.constraint_position_m)
         metrics = period_metrics(
@@ -249,16 +261,43 @@ class ControlLoop:
             time.perf_counter() - started, age, t, self.config.alpha, self.fallbacks,
             self.joints, theta_dot, constraint_error_m=float(np.abs(deviation).max()),
             prediction_lag_s=lag,
-            start_state_age_s=(latest.stamp_ns - run.start_stamp_ns) * 1e-9)
+            start_state_age_s=(latest.stamp_ns - run.start_stamp_ns) * 1e-9,
+            paused_s=self.supervisor.paused_total_s)
         return LoopOutput(theta_dot, self.mode, tuple(faults), metrics, p_d,
                           measured.tool_position_m, age, stamp, measured.constraint_position_m)
 
-    def _halt(self, faults: list[Fault], age: float, stamp: int, now_s: float) -> LoopOutput:
+    def _resume(self, now_s: float) -> None:
+        """
+        Resume the paused task if the arm is within ``path_tolerance`` of where it stood.
+
+        Else halt: the arm moved (or was moved) while paused, and following the path from
+        there would be a jump; an explicit start begins a new run from the arm's pose.
+        """
+        run, latest = self._run, self.gate.latest
+        where = run.trajectory.sample(self.task_time_s(now_s)).position_m
+        try:
+            tool = self.system.evaluate(latest.q, False, run.anchor).tool_position_m
+        except SingularConfiguration as exc:
+            self.supervisor.halt(Fault(FaultName.NEAR_SINGULARITY, f'cannot resume: {exc}'))
+            return
+        off_m = float(np.linalg.norm(tool - where))
+        if off_m > self.config.path_tolerance:
+            self.supervisor.halt(Fault(FaultName.START_FAILED, (
+                f'cannot resume: the tool is {off_m * 1e3:.1f} mm from where the task '
+                f'paused (path_tolerance {self.config.path_tolerance * 1e3:g} mm); call '
+                '~/start to begin again from here')))
+            return
+        self.supervisor.resume(now_s)
+
+    def _halt(self, faults: list[Fault], age: float, stamp: int, now_s: float,
+              pause: bool = False) -> LoopOutput:
         """Return a zero command (the robot stops: nothing to extrapolate next period)."""
+        if pause:
+            self.supervisor.pause(now_s)
         self._history.record(now_s + acting_latency_s(self.config), None)
         return LoopOutput(np.zeros(len(self.joints)), self.mode, tuple(faults), {}, None, None,
                           age, stamp)
 
 
 __all__ = ['ANGLE_INPUT_TOL_RAD', 'ControlLoop', 'DONE', 'ERROR_FAULTS', 'Fault', 'FaultName',
-           'IDLE', 'LoopOutput', 'Mode', 'NEAR_LIMIT_RAD', 'Run', 'TRACKING']
+           'IDLE', 'LoopOutput', 'Mode', 'NEAR_LIMIT_RAD', 'PAUSED', 'Run', 'TRACKING']

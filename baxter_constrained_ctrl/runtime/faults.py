@@ -23,8 +23,9 @@ NEAR_LIMIT_RAD = 0.05
 class Mode(StrEnum):
     """What the loop is doing (published as /diagnostics' ``mode``)."""
 
-    IDLE = 'idle'                    # zero command; waits for ~/start (or autostart)
+    IDLE = 'idle'                    # zero command; waits for ~/start (or a first autostart)
     TRACKING = 'tracking'            # following the trajectory
+    PAUSED = 'paused'                # halted mid-task, its clock stopped; resumes by itself
     DONE = 'done'                    # the trajectory has ended; zero command
 
 

@@ -1,9 +1,14 @@
 """
-The live loop's supervisor: its mode, the faults that hold it, and when it may start.
+The live loop's supervisor: its mode, the faults that hold it, when it starts and resumes.
 
-Tracking stops (idle) while the robot is not ready or another node commands the arm, and
-resumes only by an explicit start; it pauses to idle on stale input, and autostart (while
-armed) starts it again once nothing holds it.
+One rule for every halt. While tracking, any fault that zeroes the command (stale or
+invalid input, a singular pose, a non-finite command) *pauses* the task: its clock stops.
+When the fault has cleared, within ``resume_timeout`` of the pause and with the arm within
+``path_tolerance`` of where the task stood, it resumes on the same path; otherwise the
+loop halts (idle) with the reason held as a fault until an explicit start. The robot
+disabled or e-stopped, or another node commanding the arm, halts at once and only an
+explicit start resumes, whatever ``autostart`` says. ``autostart`` starts the first run
+only: no task restarts from its beginning by itself.
 """
 
 from __future__ import annotations
@@ -14,14 +19,18 @@ from .faults import Fault, FaultName, Mode
 
 
 class Supervisor:
-    """Mode and held faults of one loop; ``autostart`` arms the first automatic start."""
+    """Mode and held faults of one loop (times on the loop's clock [s])."""
 
-    def __init__(self, autostart: bool) -> None:
+    def __init__(self, autostart: bool, resume_timeout_s: float) -> None:
         self.autostart = autostart
+        self.resume_timeout_s = resume_timeout_s
         self.mode = Mode.IDLE
-        self.armed = autostart             # autostart may (re)start tracking
+        self.armed = autostart             # autostart may start the first run
         self.robot_fault: Fault | None = None
         self.commander_fault: Fault | None = None
+        self.latched: Fault | None = None  # why it halted; held until an explicit start
+        self.paused_s: float | None = None     # when the current pause began
+        self.paused_total_s = 0.0          # how long the run's task clock stood still
 
     def set_robot_ready(self, ready: bool, reason: str = '') -> None:
         """Say whether the robot may be commanded (its enable state); ``reason`` why not."""
@@ -42,38 +51,68 @@ class Supervisor:
             return f'cannot start: {self.commander_fault.message}'
         return ''
 
-    def review(self, input_fault: Fault | None, stale_fault: Fault | None) -> list[Fault]:
+    def review(self, input_fault: Fault | None, stale_fault: Fault | None,
+               now_s: float) -> list[Fault]:
         """
         Return this period's faults before any command, changing the mode they force.
 
-        A held fault (robot not ready, another commander) stops tracking: only an
-        explicit start resumes it. Stale input pauses it to idle, for autostart.
+        A held fault (robot not ready, another commander) halts a run at once; a fault of
+        the input pauses it; a pause longer than ``resume_timeout`` halts it.
         """
-        faults = [input_fault] if input_fault is not None else []
-        for held in (self.robot_fault, self.commander_fault):
-            if held is not None:
-                faults.append(held)
-                if self.mode == Mode.TRACKING:
-                    self.stop()
-        if stale_fault is not None:
-            faults.append(stale_fault)
-            if self.mode == Mode.TRACKING:
-                self.mode = Mode.IDLE
+        faults = [f for f in (input_fault, self.robot_fault, self.commander_fault,
+                              stale_fault) if f is not None]
+        held = self.robot_fault or self.commander_fault
+        if held is not None and self.mode in (Mode.TRACKING, Mode.PAUSED):
+            self.halt(Fault(held.name, f'{held.message}; tracking stopped: call ~/start '
+                                       'when the robot is ready'))
+        elif faults and self.mode == Mode.TRACKING:
+            self.pause(now_s)
+        if self.mode == Mode.PAUSED and now_s - self.paused_s > self.resume_timeout_s:
+            why = faults[0] if faults else Fault(FaultName.STALE_INPUT, 'halted')
+            self.halt(Fault(why.name, f'paused for more than resume_timeout '
+                                      f'{self.resume_timeout_s:g} s ({why.message}); the task '
+                                      'does not resume by itself: call ~/start'))
+        if self.latched is not None and self.latched not in faults:
+            faults.append(self.latched)
         return faults
 
     def may_autostart(self, faults: Sequence[Fault]) -> bool:
-        """Whether this period starts tracking by itself (armed, idle, nothing wrong)."""
+        """Whether this period starts the first run by itself (armed, idle, nothing wrong)."""
         return self.mode == Mode.IDLE and self.armed and not faults
 
     def started(self) -> None:
-        """Tracking has started; with autostart, a stale-input pause restarts it."""
+        """Begin a run: tracking; an explicit start clears what was held."""
         self.mode = Mode.TRACKING
-        self.armed = self.autostart
+        self.armed = False
+        self.latched = None
+        self.paused_s = None
+        self.paused_total_s = 0.0
 
-    def stop(self) -> None:
-        """Idle until an explicit start (autostart does not restart a stopped loop)."""
+    def pause(self, now_s: float) -> None:
+        """Stop the task's clock at ``now_s`` (a halt while tracking)."""
+        if self.mode == Mode.TRACKING:
+            self.mode = Mode.PAUSED
+            self.paused_s = now_s
+
+    def resume(self, now_s: float) -> None:
+        """Run the task's clock again from where it stood."""
+        self.paused_total_s += now_s - self.paused_s
+        self.paused_s = None
+        self.mode = Mode.TRACKING
+
+    def halt(self, why: Fault) -> None:
+        """Idle with ``why`` held until an explicit start."""
         self.mode = Mode.IDLE
         self.armed = False
+        self.paused_s = None
+        self.latched = why
+
+    def stop(self) -> None:
+        """Idle until an explicit start (``~/stop``: nothing is held)."""
+        self.mode = Mode.IDLE
+        self.armed = False
+        self.paused_s = None
+        self.latched = None
 
 
 __all__ = ['Supervisor']
