@@ -40,10 +40,10 @@ def build_controller(config: ControllerConfig, system: ConstrainedArm,
     ``qp_time_limit`` T each (offline runs are not, so that they are reproducible).
     """
     name = name or config.controller
-    limits = JointLimits.of_arm(system.arm)
+    limits = JointLimits.of_arm(system.arm, config.max_joint_acceleration)
     if name == 'closed_form':
         return ClosedFormController(
-            gains_of(config), config.dt_s, limits,
+            gains_of(config), config.dt_s, limits.within_box(config.qp_speed_limit),
             singular_sigma_min_m=config.singular_sigma_min, constraint_kp=config.constraint_kp)
     if name == 'qp':
         return QPController(
@@ -65,7 +65,8 @@ def qp_settings(config: ControllerConfig, live: bool = False) -> QPSettings:
         speed_box=config.qp_speed_limit, qp_lambda=config.qp_lambda, qp_rho=config.qp_rho,
         scaling=config.scaling, max_iter=config.qp_max_iter,
         self_motion_speed=config.self_motion_speed, self_motion_ramp_s=config.self_motion_ramp,
-        time_limit_s=config.qp_time_limit * config.dt_s if live else 0.0)
+        time_limit_s=config.qp_time_limit * config.dt_s if live else 0.0,
+        error_time_constant_s=config.error_time_constant)
 
 
 def constraint_anchor(config: ControllerConfig, system: ConstrainedArm,

@@ -11,6 +11,8 @@ controller_node:
     scaling: raw
     constraint_anchor: body         # the paper's constraint in the moving frame C (section 9)
     self_motion_speed: 0.0          # unbounded self-motion, the paper's QP (section 10)
+    max_joint_acceleration: 0.0     # no limit on the change of a command, as in the paper
+    error_time_constant: 0.0        # the paper's one-period error bound (17)
     trajectory: figure8
     figure8_amplitude: [0.015, 0.066, 0.030]
     figure8_period: 40.0

@@ -177,3 +177,25 @@ def test_at_500_hz_on_100_hz_joint_states_the_qp_tracks_within_the_bound():
     assert report.fallbacks == 0
     assert report.max_abs_error_after_settle_mm < 1.1       # delta = 1 mm, plus rounding
     assert report.max_constraint_error_mm < 0.01
+
+
+def test_no_command_changes_by_more_than_a_t_through_run_time_changes(loop_factory):
+    # alpha, the controller and delta changed while tracking: each stepped the command
+    # by 0.18-1 rad/s in one period without the limit (4 rad/s^2: 0.04 rad/s a period)
+    loop = loop_factory(controller='qp', autostart=True)
+    q, previous, largest = np.array(THETA0), None, 0.0
+    changes = {100: {'alpha': 0.0}, 150: {'controller': 'closed_form'},
+               200: {'controller': 'qp'}, 250: {'delta': 0.1}, 300: {'delta': 0.0001}}
+    for i in range(400):
+        now = i * PERIOD
+        if i in changes:
+            loop.update(**changes[i])
+        loop.on_joint_state(loop.joints, q, int(now * 1e9), now)
+        out = loop.step(now)
+        assert loop.mode is Mode.TRACKING or i == 0
+        if previous is not None:
+            largest = max(largest, float(np.abs(out.theta_dot - previous).max()))
+        previous = out.theta_dot
+        q = q + out.theta_dot * PERIOD
+    assert largest <= 4.0 * PERIOD * (1 + 1e-6)
+    assert largest > 0.9 * 4.0 * PERIOD                 # the limit was what held it

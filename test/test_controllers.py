@@ -1,10 +1,12 @@
 """Both controllers on the paper's settings, the trade-off, the fallback, limit scaling."""
 
-from baxter_constrained_ctrl.controllers.base import Status
-from baxter_constrained_ctrl.controllers.limits import scale_into_limits
+from baxter_constrained_ctrl.controllers.base import Command, Status
+from baxter_constrained_ctrl.controllers.limits import JointLimits, scale_into_limits
 from baxter_constrained_ctrl.controllers.osqp_solver import Solution
+from baxter_constrained_ctrl.errors import InvalidParameter
 from baxter_constrained_ctrl.factory import (
     build_constrained_arm, build_controller, build_trajectory)
+from baxter_constrained_ctrl.offline.closed_loop import PlantTiming, simulate_plant
 from baxter_constrained_ctrl.offline.simulation import simulate
 from baxter_constrained_ctrl.params import load_config
 from baxter_constrained_ctrl.resources import config_path
@@ -281,3 +283,65 @@ def test_scaling_into_limits_keeps_direction_and_respects_every_limit():
     assert scale_into_limits(np.full(7, -0.1), outside, 0.01, speed, lower, upper).factor == 1
     bad = scale_into_limits(np.array([np.nan, 0, 0, 0, 0, 0, 0]), q, 0.01, speed, lower, upper)
     np.testing.assert_array_equal(bad.theta_dot, 0.0)
+
+
+def test_limit_change_moves_a_command_at_most_a_t_per_joint_and_keeps_halts():
+    limits = JointLimits(-np.ones(3), np.ones(3), np.full(3, 2.0), acceleration=5.0)
+    previous = np.array([0.1, 0.0, -0.1])
+    wanted = Command(np.array([0.6, 0.02, -0.1]), Status.SOLVED)
+    moved = limits.limit_change(wanted, previous, 0.01)       # a T = 0.05 rad/s
+    assert moved.status is Status.ACCELERATION_LIMITED and 'acceleration limit 5' in \
+        moved.detail
+    np.testing.assert_allclose(moved.theta_dot, previous + 0.1 * (wanted.theta_dot - previous))
+    assert np.abs(moved.theta_dot - previous).max() == pytest.approx(0.05)
+    assert limits.limit_change(wanted, None, 0.01) is wanted      # unknown: unlimited
+    halt = Command(np.zeros(3), Status.SINGULAR)
+    assert limits.limit_change(halt, previous, 0.01) is halt      # a halt stops at once
+    small = Command(previous + 0.01, Status.SOLVED)
+    assert limits.limit_change(small, previous, 0.01) is small
+    with pytest.raises(InvalidParameter, match='acceleration limits must be > 0'):
+        JointLimits(-np.ones(3), np.ones(3), np.ones(3), acceleration=-1.0)
+
+
+@pytest.mark.parametrize('name', ['closed_form', 'qp'])
+def test_a_start_from_rest_ramps_up_by_the_acceleration_limit(name):
+    config = load_config(None, {'max_joint_acceleration': 0.5, 'kp': 50.0})
+    system, controller, evaluation = start(config, name)
+    step = 0.5 * config.dt_s
+    trajectory = build_trajectory(config, evaluation.tool_position_m + [0.0, 0.02, 0.0])
+    controller.start(evaluation, trajectory)               # 2 cm off the path: a lunge
+    previous, q = np.zeros(7), THETA0.copy()
+    for i in range(20):
+        command = controller.compute(system.evaluate(q), i * config.dt_s, previous)
+        assert np.abs(command.theta_dot - previous).max() <= step * (1 + 1e-5)
+        previous, q = command.theta_dot, q + command.theta_dot * config.dt_s
+    assert 'acceleration limit' in command.detail
+    assert 0.5 * 20 * step < np.abs(previous).max() <= 20 * step * (1 + 1e-5)   # ramping
+
+
+def test_the_speed_box_holds_for_the_closed_form_too():
+    # config/baxter.yaml's 0.3 rad/s box, a closed form asked for a 2 cm correction
+    config = load_config(config_path('baxter'), {'controller': 'closed_form', 'kp': 90.0,
+                                                 'max_joint_acceleration': 0.0})
+    system, controller, evaluation = start(config, 'closed_form')
+    controller.start(evaluation, build_trajectory(
+        config, evaluation.tool_position_m + [0.0, 0.02, 0.0]))
+    raw = controller.raw_command(evaluation, 0.0).theta_dot
+    command = controller.compute(evaluation, 0.0)
+    assert np.abs(raw).max() > 1.0                        # what eq. 8 asks for
+    assert np.abs(command.theta_dot).max() == pytest.approx(0.3)
+    assert command.status is Status.SPEED_SCALED
+
+
+def test_the_error_bound_as_a_contraction_keeps_the_qp_stable_with_three_periods_of_lag():
+    # 500 Hz on a dynamic arm whose states come 8 ms late (+2 ms jitter): the paper's
+    # one-period bound asks the QP to undo each misprediction at once
+    timing = PlantTiming(publish_rate_hz=500.0, latency_s=0.008, jitter_s=0.002)
+    config = load_config(None, {'rate_hz': 500.0, 'duration': 4.0})
+    contraction = simulate_plant(config, 'qp', 'dynamic', timing)
+    assert contraction.fallbacks == 0 and contraction.max_abs_error_after_settle_mm < 2.0
+    one_period = simulate_plant(config.with_values(error_time_constant=0.0), 'qp', 'dynamic',
+                                timing)
+    # what lies beyond delta (1 mm): several times smaller with the contraction
+    assert one_period.max_abs_error_after_settle_mm - 1.0 > 3.0 * (
+        contraction.max_abs_error_after_settle_mm - 1.0)

@@ -2,8 +2,10 @@
 The contract every controller implements, and what it returns.
 
 ``start(evaluation, trajectory)`` once when tracking begins (from the measured pose),
-then ``compute(evaluation, t) -> Command`` every period with the configuration's
-`Evaluation` (computed once by the caller) and the time ``t`` [s] since the start.
+then ``compute(evaluation, t, previous) -> Command`` every period with the configuration's
+`Evaluation` (computed once by the caller), the time ``t`` [s] since the start and the
+command of the period before (``previous`` [rad/s], zeros after a halt; None: unknown,
+no acceleration limit).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ class Status(str, Enum):
     SPEED_SCALED = 'speed_scaled'    # scaled down to the speed limits (direction kept)
     LIMIT_SCALED = 'limit_scaled'    # scaled down so no joint crosses its angle limit
     FALLBACK = 'fallback'            # QP not solved: saturated closed-form command used
+    ACCELERATION_LIMITED = 'acceleration_limited'   # moved towards it by a T per joint only
     SINGULAR = 'singular'            # J_C or J_er near singular: zero command
 
 
@@ -55,7 +58,8 @@ class Controller(Protocol):
     def start(self, evaluation: Evaluation, trajectory: Trajectory) -> None:
         """Begin tracking ``trajectory`` from the configuration of ``evaluation``."""
 
-    def compute(self, evaluation: Evaluation, t: float) -> Command:
+    def compute(self, evaluation: Evaluation, t: float,
+                previous: np.ndarray | None = None) -> Command:
         """Return the joint velocities for the period starting at ``t`` [s]."""
 
 

@@ -9,11 +9,14 @@ The closed-form constrained-Jacobian controller (FORMULATION.md section 5, paper
 ``u_c`` and ``theta_dot_p`` added to joints 1..k, `constraint_correction`),
 
 then the whole vector is scaled down by one factor if a joint would exceed its speed
-limit or cross its angle limit within the period.
+limit or cross its angle limit within the period, and, with an acceleration limit, moved
+from the command before by at most ``a T`` per joint (`JointLimits.limit_change`).
 """
 
 from __future__ import annotations
 
+
+import numpy as np
 
 from .base import Command, Gains, singular_halt, Status
 from .constraint_feedback import constraint_correction
@@ -64,19 +67,22 @@ class ClosedFormController:
             theta_dot[:k] += theta_dot_p
         return Command(theta_dot, Status.SOLVED)
 
-    def compute(self, evaluation: Evaluation, t: float) -> Command:
-        """Return eq. 8's command, scaled into the speed and angle limits."""
+    def compute(self, evaluation: Evaluation, t: float,
+                previous: np.ndarray | None = None) -> Command:
+        """Return eq. 8's command, scaled into the limits, at most ``a T`` from ``previous``."""
         command = self.raw_command(evaluation, t)
         if command.status is not Status.SOLVED:
             return command
-        return self.limits.limit(command.theta_dot, evaluation.q, self.dt_s)
+        command = self.limits.limit(command.theta_dot, evaluation.q, self.dt_s)
+        return self.limits.limit_change(command, previous, self.dt_s)
 
 
 def fallback_command(fallback: 'ClosedFormController', evaluation: Evaluation, t: float,
-                     reason: str) -> Command:
+                     reason: str, previous: np.ndarray | None = None) -> Command:
     """Section 6's rule when a solver fails: the closed-form command, saturated to its box."""
     command = fallback.raw_command(evaluation, t)
     if command.status is Status.SINGULAR:
         return command
-    return fallback.limits.limit(command.theta_dot, evaluation.q, fallback.dt_s,
-                                 Status.FALLBACK, reason)
+    command = fallback.limits.limit(command.theta_dot, evaluation.q, fallback.dt_s,
+                                    Status.FALLBACK, reason)
+    return fallback.limits.limit_change(command, previous, fallback.dt_s)

@@ -13,7 +13,7 @@ joints one by one would not.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -76,20 +76,28 @@ def limit(theta_dot: np.ndarray, q: np.ndarray, dt_s: float, speed_limit: np.nda
 @dataclass(frozen=True)
 class JointLimits:
     """
-    Angle limits ``lower``, ``upper`` [rad] and speed limits ``speed`` [rad/s], shape (n,).
+    Angle limits ``lower``, ``upper`` [rad], speed limits ``speed`` [rad/s], shape (n,).
 
-    Copies, checked at construction (same shape, ``lower < upper``, ``speed > 0``, all
-    finite); not written to afterwards.
+    ``acceleration`` [rad/s^2] (None: none) bounds how much a command may change from the
+    one before in a period: ``|theta_dot - theta_dot_prev| <= a T`` per joint. Copies,
+    checked at construction (same shape, ``lower < upper``, ``speed > 0``,
+    ``acceleration > 0``, all finite); not written to afterwards.
     """
 
     lower: np.ndarray
     upper: np.ndarray
     speed: np.ndarray
+    acceleration: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        names = ['lower', 'upper', 'speed']
+        if self.acceleration is not None:
+            names.append('acceleration')
         arrays = {}
-        for name in ('lower', 'upper', 'speed'):
+        for name in names:
             value = np.array(getattr(self, name), dtype=float)
+            if name == 'acceleration' and value.ndim == 0:
+                value = np.full(np.shape(self.lower), float(value))
             arrays[name] = value
             object.__setattr__(self, name, value)
         shapes = {name: a.shape for name, a in arrays.items()}
@@ -102,11 +110,15 @@ class JointLimits:
                                    f'and {arrays["upper"]}')
         if np.any(arrays['speed'] <= 0):
             raise InvalidParameter(f'speed limits must be > 0, got {arrays["speed"]}')
+        if 'acceleration' in arrays and np.any(arrays['acceleration'] <= 0):
+            raise InvalidParameter('acceleration limits must be > 0 (None: none), got '
+                                   f'{arrays["acceleration"]}')
 
     @classmethod
-    def of_arm(cls, arm) -> 'JointLimits':
-        """Return the limits of an `ArmModel` (paper Table 1)."""
-        return cls(arm.lower_limits_rad, arm.upper_limits_rad, arm.speed_limits_rad_s)
+    def of_arm(cls, arm, acceleration_rad_s2: float = 0.0) -> 'JointLimits':
+        """Return the limits of an `ArmModel` (paper Table 1); acceleration 0: none."""
+        return cls(arm.lower_limits_rad, arm.upper_limits_rad, arm.speed_limits_rad_s,
+                   acceleration_rad_s2 if acceleration_rad_s2 > 0.0 else None)
 
     @property
     def n(self) -> int:
@@ -115,11 +127,11 @@ class JointLimits:
 
     def within_box(self, box_rad_s: npt.ArrayLike) -> 'JointLimits':
         """Return these limits with every speed limit at most ``box_rad_s`` [rad/s]."""
-        return JointLimits(self.lower, self.upper, np.minimum(self.speed, box_rad_s))
+        return replace(self, speed=np.minimum(self.speed, box_rad_s))
 
     def inside(self, margin_rad: float) -> 'JointLimits':
         """Return these limits with the angle range narrowed by ``margin_rad`` at each end."""
-        return JointLimits(self.lower + margin_rad, self.upper - margin_rad, self.speed)
+        return replace(self, lower=self.lower + margin_rad, upper=self.upper - margin_rad)
 
     def velocity_bounds(self, q: npt.ArrayLike, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         r"""
@@ -132,6 +144,14 @@ class JointLimits:
         return (np.maximum((self.lower - q) / dt_s, -self.speed),
                 np.minimum((self.upper - q) / dt_s, self.speed))
 
+    def change_bounds(self, previous: np.ndarray | None,
+                      dt_s: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return ``previous -+ a T`` [rad/s], or None without an acceleration limit."""
+        if self.acceleration is None or previous is None:
+            return None
+        step = self.acceleration * dt_s
+        return previous - step, previous + step
+
     def scale(self, theta_dot: np.ndarray, q: np.ndarray, dt_s: float) -> Scaled:
         """Return `scale_into_limits` of ``theta_dot`` at ``q`` against these limits."""
         return scale_into_limits(theta_dot, q, dt_s, self.speed, self.lower, self.upper)
@@ -140,6 +160,35 @@ class JointLimits:
               status: Status = Status.SOLVED, detail: str = '') -> Command:
         """Return `limit` of ``theta_dot`` at ``q`` against these limits."""
         return limit(theta_dot, q, dt_s, self.speed, self.lower, self.upper, status, detail)
+
+    def limit_change(self, command: Command, previous: np.ndarray | None,
+                     dt_s: float) -> Command:
+        r"""
+        Return ``command`` moved from ``previous`` by at most ``a T`` per joint.
+
+        .. math:: \dot\theta = \dot\theta_{prev} + f (\dot\theta_c - \dot\theta_{prev}),
+                  \quad f = \min\big(1, \min_i a_i T / |\dot\theta_{c,i} -
+                  \dot\theta_{prev,i}|\big)
+
+        Both ends are in the speed and angle box (a convex set), so the blend is too; a
+        singular halt's zero command is taken at once.
+        """
+        if self.change_bounds(previous, dt_s) is None or command.status is Status.SINGULAR:
+            return command
+        change = command.theta_dot - previous
+        largest = np.abs(change) / (self.acceleration * dt_s)
+        worst = float(largest.max())
+        if worst <= 1.0:
+            return command
+        theta_dot = previous + change / worst
+        if worst <= 1.0 + NEGLIGIBLE_SCALING:     # a solver's tolerance: exact, unreported
+            return Command(theta_dot, command.status, command.detail)
+        note = (f'moved {1.0 / worst:.3g} of the way (acceleration limit '
+                f'{float(self.acceleration.min()):g} rad/s^2)')
+        status = Status.ACCELERATION_LIMITED if command.status is Status.SOLVED else \
+            command.status
+        return Command(theta_dot, status,
+                       f'{command.detail}; {note}' if command.detail else note)
 
 
 __all__ = ['JointLimits', 'limit', 'NEGLIGIBLE_SCALING', 'scale_into_limits', 'Scaled']

@@ -48,6 +48,7 @@ class QPSettings:
     self_motion_speed: float = 0.0     # v_sm of section 10 [rad/s]; 0 = unbounded
     self_motion_ramp_s: float = 0.0    # v_sm ramps in over this long from a start [s]
     time_limit_s: float = 0.0          # of one solve; 0 = none (offline)
+    error_time_constant_s: float = 0.0     # (17) as a contraction of the error; 0 = paper
 
 
 MIN_SELF_MOTION_SPEED = 1e-6
@@ -151,8 +152,15 @@ class QPController:
         return (alpha / self.scale_M * evaluation.grad_w_M
                 + (1.0 - alpha) / self.scale_C * evaluation.grad_w_C_damped)
 
-    def compute(self, evaluation: Evaluation, t: float) -> Command:
-        """Solve the period's QP; on failure use the saturated closed-form command."""
+    def compute(self, evaluation: Evaluation, t: float,
+                previous: np.ndarray | None = None) -> Command:
+        """
+        Solve the period's QP; on failure use the saturated closed-form command.
+
+        With an acceleration limit the joint box of (19, 20) is narrowed to ``previous
+        -+ a T`` where the two overlap (where they do not, near an angle limit, the box
+        wins: the arm must not cross it).
+        """
         if self.trajectory is None:
             raise RuntimeError('start() must be called before compute()')
         halt = singular_halt(evaluation, self.singular_sigma_min_m)
@@ -182,13 +190,37 @@ class QPController:
             feasible = bool(np.all(self._l[6:6 + n] <= self._u[6:6 + n]))
         if not feasible:
             return self._fallback(evaluation, t, 'a joint is outside its angle range by more '
-                                  'than one period at the speed box')
+                                  'than one period at the speed box', previous)
+        if self.settings.error_time_constant_s > 0.0:
+            # (17) as a contraction: an error beyond delta shrinks by beta a period, it is
+            # not asked to vanish in one (doc/error_bound.md)
+            beta = np.exp(-T / self.settings.error_time_constant_s)
+            e = self.trajectory.sample(t).position_m - evaluation.tool_position_m
+            bound = np.maximum(self.gains.delta_m, beta * np.abs(e))
+            self._l[0:3] = d - bound
+            self._u[3:6] = d + bound
+        box = None
+        change = self.limits.change_bounds(previous, T)
+        if change is not None:
+            box = self._l[6:6 + n].copy(), self._u[6:6 + n].copy()
+            shift = p if theta_dot_p is not None else 0.0
+            lo = np.maximum(box[0], change[0] - shift)
+            hi = np.minimum(box[1], change[1] - shift)
+            overlap = lo <= hi
+            self._l[6:6 + n] = np.where(overlap, lo, box[0])
+            self._u[6:6 + n] = np.where(overlap, hi, box[1])
         P_x = None
         if lam != self._lambda_now:
             self._lambda_now = lam
             self._P_x[:nz] = lam
             P_x = self._P_x
         result = self.solver.solve(self._q, self._l, self._u, A_x, P_x)
+        if box is not None and not result.solved and not result.out_of_time:
+            # the narrowed box can miss the chain constraint's subspace (it moves with the
+            # pose and with b): solve in the speed and angle box; limit_change below then
+            # moves towards that solution by a T at most
+            self._l[6:6 + n], self._u[6:6 + n] = box
+            result = self.solver.solve(self._q, self._l, self._u, A_x)
         if not result.solved and not result.out_of_time:
             # ADMM can stall from the last period's solution (seen in 1 of 4000 periods,
             # and after a restart at another pose); once more from a cold start. Not when
@@ -197,7 +229,7 @@ class QPController:
             result = self.solver.solve(self._q, self._l, self._u, A_x)
             self.cold_restarts += 1
         if not result.solved:
-            return self._fallback(evaluation, t, f'OSQP: {result.status}')
+            return self._fallback(evaluation, t, f'OSQP: {result.status}', previous)
         z = result.x[:nz]
         theta_dot = np.empty(n)
         theta_dot[:k] = N @ z[:k - m]
@@ -205,7 +237,7 @@ class QPController:
         if theta_dot_p is not None:
             theta_dot += p
         # OSQP meets the box to its tolerance; one uniform factor makes it exact.
-        return self.limits.limit(theta_dot, q, T)
+        return self.limits.limit_change(self.limits.limit(theta_dot, q, T), previous, T)
 
     def _regularisation(self, N: np.ndarray, g: np.ndarray, t: float) -> float:
         r"""
@@ -227,7 +259,8 @@ class QPController:
         g_z = self.dt_s * np.hypot(np.linalg.norm(N.T @ g[:k]), np.linalg.norm(g[k:]))
         return max(self.qp_lambda, float(g_z) / max(v_sm, MIN_SELF_MOTION_SPEED))
 
-    def _fallback(self, evaluation: Evaluation, t: float, reason: str) -> Command:
+    def _fallback(self, evaluation: Evaluation, t: float, reason: str,
+                  previous: np.ndarray | None) -> Command:
         self.fallbacks += 1
         self.fallback.gains = self.gains
-        return fallback_command(self.fallback, evaluation, t, reason)
+        return fallback_command(self.fallback, evaluation, t, reason, previous)

@@ -77,8 +77,14 @@ class SQPController:
         return moved.constraint_jacobian + self.dt_s * np.einsum(
             'ma,aki,k->mi', H, dJ, np.asarray(theta_dot)[:k])
 
-    def compute(self, evaluation: Evaluation, t: float) -> Command:
-        """Solve the period's nonlinear problem with SLSQP (warm-started from the last one)."""
+    def compute(self, evaluation: Evaluation, t: float,
+                previous: np.ndarray | None = None) -> Command:
+        """
+        Solve the period's nonlinear problem with SLSQP (warm-started from the last one).
+
+        The offline reference solves the paper's problem as it stands: ``previous`` is
+        not used (no acceleration limit).
+        """
         if self.trajectory is None:
             raise RuntimeError('start() must be called before compute()')
         n, T = self.n, self.dt_s

@@ -111,7 +111,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         events.run_until(t)
         while events.arrivals and events.arrivals[0][0] <= t:
             arrival, stamp, q = events.arrivals.popleft()
-            loop.on_joint_state(loop.joints, q, int(round(stamp * 1e9)), arrival)
+            loop.on_joint_state(loop.joints, q, int(round(stamp * 1e9)), arrival, stamp)
         started = time.perf_counter()
         output = loop.step(t)
         if loop.mode == DONE:

@@ -88,6 +88,7 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
                                       evaluation.tool_position_m.copy(), evaluation.w_M,
                                       evaluation.w_C, cv, command.status.value,
                                       step_times[i], command.detail))
+        history.record(t, command.theta_dot)
         q = q + command.theta_dot * T
         done = i + 1
         joint_violations += int(np.any((q < arm.lower_limits_rad - LIMIT_TOL)

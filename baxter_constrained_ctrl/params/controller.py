@@ -42,9 +42,17 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        positive=True),
     _S('qp_rho', 1e12, 'QP weight rho on the error-bound slack |s|^2', lo=0.0, hi=1e15,
        positive=True),
-    _S('qp_speed_limit', 1.0, 'QP search box on every joint speed [rad/s]', lo=0.0, hi=4.0,
+    _S('qp_speed_limit', 1.0, 'speed box on every joint [rad/s]: the QP searches within it '
+       'and every command (closed form, fallback) is scaled into it', lo=0.0, hi=4.0,
        positive=True),
+    _S('max_joint_acceleration', 4.0, 'a command changes by at most this times T from the '
+       'one before, on every joint (at a start, a resume, a switch or a run-time change); '
+       "halts still stop at once [rad/s^2]; 0 = no limit (the paper's)", lo=0.0, hi=1000.0),
     _S('qp_max_iter', 4000, 'OSQP iteration limit per period', lo=1, hi=1_000_000),
+    _S('error_time_constant', 0.05, 'QP: the error bound (17) as a contraction: an error '
+       'beyond delta must shrink by exp(-T / this) a period instead of vanishing in one, so '
+       "a misprediction (latency, servo lag) is not corrected deadbeat [s]; 0 = the paper's "
+       'one-period bound', lo=0.0, hi=10.0),
     _S('qp_time_limit', 0.25, 'OSQP run-time limit of one solve in the live node, as a '
        'share of the period T (at most two solves a period); 0 = none. Offline runs have '
        'none: they stay reproducible', lo=0.0, hi=1.0),

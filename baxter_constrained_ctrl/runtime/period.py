@@ -57,15 +57,17 @@ def compute_period(system: ConstrainedArm, controller: Controller, history: Comm
     """
     Return the command of the period that starts at ``clock_s`` (``t_s`` on the path).
 
-    ``history`` holds what was commanded before, on the same clock as ``clock_s``; the
-    caller records this period's command in it once it is sent. Raises
-    `SingularConfiguration` where the predicted pose cannot be evaluated.
+    ``history`` holds what was commanded before, on the same clock as ``clock_s``: the
+    prediction integrates it, and its newest command is the one this period's may differ
+    from by at most the acceleration limit; the caller records this period's command in
+    it once it is sent. Raises `SingularConfiguration` where the predicted pose cannot be
+    evaluated.
     """
     acting_s = clock_s + latency_s
     q_hat = predict(q_measured, history.displacement(acting_s - lag_s, acting_s), system.arm)
     evaluation = system.evaluate(q_hat, controller.needs_gradients, anchor)
-    return PeriodOutcome(q_hat, evaluation, controller.compute(evaluation, t_s + latency_s),
-                         acting_s)
+    command = controller.compute(evaluation, t_s + latency_s, history.latest())
+    return PeriodOutcome(q_hat, evaluation, command, acting_s)
 
 
 __all__ = ['acting_latency_s', 'compute_period', 'PeriodOutcome', 'prediction_lag_s']

@@ -51,6 +51,10 @@ class CommandHistory:
             self._theta_dot[self._newest] = theta_dot
         self._count = min(self._count + 1, self._t.size)
 
+    def latest(self) -> np.ndarray | None:
+        """Return the newest command [rad/s] (zeros after a halt), None before any."""
+        return None if self._count == 0 else self._theta_dot[self._newest].copy()
+
     def displacement(self, t_from: float, t_to: float) -> np.ndarray | None:
         r"""
         Return :math:`\int_{t_from}^{t_to} \dot\theta_{cmd}\,dt` [rad], None if it is zero.
