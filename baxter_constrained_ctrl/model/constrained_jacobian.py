@@ -178,8 +178,10 @@ class ConstrainedArm:
             error = np.zeros(self.constraint.m)
         else:
             R_rel = anchor.R_C0.T @ R_C                 # C now, in C at the start
-            H = np.ascontiguousarray(H @ R_rel)         # H_eff
-            H_null = np.ascontiguousarray(R_rel.T @ H_null)
+            # H_eff; read-only as the body rows are: the kernels then take one set of
+            # argument types, compiled once (the world anchor's own doubled compile time)
+            H = _read_only(H @ R_rel)
+            H_null = _read_only(R_rel.T @ H_null)
             K = np.ascontiguousarray(R_rel.T @ K @ R_rel)
             error = anchor.deviation_m(T_C[:3, 3])
         out = np.empty(self._size)
