@@ -7,15 +7,17 @@ their kinematic Hessians laid out as ``D[i, 6 j + a] = dJ[a, j] / dtheta_i``. At
 sizes NumPy's per-call overhead (2-16 us a call here) is the whole cost, and so is LAPACK's
 (5 us an SVD): products are plain loops and the SVD a 3-row Jacobi, so the whole pass takes
 about 10 us. Also here: the closed-form command (eq. 8) and the limit scaling factor. Compiled
-on first use and cached next to this file (`factory.warm_up` does the first use).
+on first use and cached in ``__pycache__`` beside this file, or elsewhere where that is not
+writable (`kernel_cache`); an install compiles them (setup.py), `factory.warm_up` loads them.
 """
 
 from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from . import kernel_cache
 
 RANK_TOL_M2 = 1e-18
 """Squared smallest singular value of ``J_er`` [m^2] below which it counts as rank deficient."""
@@ -23,9 +25,20 @@ JACOBI_TOL = 1e-15
 """Rows whose cosine is below this count as orthogonal in `row_svd`."""
 JACOBI_MAX_SWEEPS = 30
 """`row_svd` converges quadratically: 4 to 6 sweeps for 3 rows."""
+KERNELS: list = []
+"""Every compiled function of this module, in the order of definition."""
 
 
-@numba.njit(cache=True)
+def _compiled(**options):
+    """``numba.njit`` with its on-disk cache, or without one where none can be written."""
+    def compile_later(function):
+        kernel = kernel_cache.njit_cached(function, **options)
+        KERNELS.append(kernel)
+        return kernel
+    return compile_later
+
+
+@_compiled()
 def _weighted_hessian(D: np.ndarray, W: np.ndarray, cols: int) -> np.ndarray:
     """``out[i] = sum_{a < 3, j < cols} D[i, 6 j + a] W[a, j]``."""
     n = D.shape[0]
@@ -39,7 +52,7 @@ def _weighted_hessian(D: np.ndarray, W: np.ndarray, cols: int) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True, inline='always')
+@_compiled(inline='always')
 def _mm(A, B):
     """Return ``A @ B`` by plain loops: at these sizes (3 x 7 at most) a BLAS call costs more."""
     n, m = A.shape[0], B.shape[1]
@@ -52,7 +65,7 @@ def _mm(A, B):
     return out
 
 
-@numba.njit(cache=True, inline='always')
+@_compiled(inline='always')
 def _mv(A, x):
     """Return ``A @ x`` by plain loops (see `_mm`)."""
     out = np.zeros(A.shape[0])
@@ -62,7 +75,7 @@ def _mv(A, x):
     return out
 
 
-@numba.njit(cache=True)
+@_compiled()
 def row_svd(A):
     """
     Return the singular values (descending) and left singular vectors of a 3-row ``A``.
@@ -105,7 +118,7 @@ def row_svd(A):
     return norms[order], np.ascontiguousarray(Q[:, order])
 
 
-@numba.njit(cache=True)
+@_compiled()
 def null_basis(B):
     """
     Return an orthonormal basis of null(B), shape (k, k - m), for ``B`` (m, k) of rank m.
@@ -130,7 +143,7 @@ def null_basis(B):
     return np.ascontiguousarray(Q[:, m:])
 
 
-@numba.njit(cache=True)
+@_compiled()
 def paper_evaluation(J_E6, J_C6, D_E, D_C, H, H_null, K, T_E, T_C, mu2, k, singular_sigma,
                      gradients, out):
     """
@@ -169,7 +182,7 @@ def paper_evaluation(J_E6, J_C6, D_E, D_C, H, H_null, K, T_E, T_C, mu2, k, singu
     return ok
 
 
-@numba.njit(cache=True)
+@_compiled()
 def _indices(J_E, J_C, sigma, U, HJC, H_null, K, D_E, D_C, mu2, gradients):
     """Return M, N, J_er, (w_M, w_C, w_C^mu), sigma_er, grad_w_M, grad (2, n) of a regular J_C."""
     k, n, r = J_C.shape[1], J_E.shape[1], H_null.shape[1]
@@ -214,7 +227,7 @@ def _indices(J_E, J_C, sigma, U, HJC, H_null, K, D_E, D_C, mu2, gradients):
     return M, N, J_er, w, sigma_er, grad_w_M, grad
 
 
-@numba.njit(cache=True)
+@_compiled()
 def pack(out, arrays):
     """Copy the 1-D arrays of the tuple ``arrays`` one after the other into ``out``."""
     offset = 0
@@ -223,7 +236,7 @@ def pack(out, arrays):
         offset += a.size
 
 
-@numba.njit(cache=True)
+@_compiled()
 def closed_form_velocity(p_d, p_d_dot, p, R_E, J_er, M, kp):
     r"""
     Return paper eq. 8's joint velocities [rad/s], shape (n,), before any limit scaling.
@@ -243,7 +256,7 @@ def closed_form_velocity(p_d, p_d_dot, p, R_E, J_er, M, kp):
     return theta_dot
 
 
-@numba.njit(cache=True)
+@_compiled()
 def qp_period(J_p, N, g, q, lower, upper, speed_box, T, d, delta, A, A_rows, A_cols,
               q_vec, l_vec, u_vec):
     r"""
@@ -290,7 +303,7 @@ LIMITED_BY = ('', 'speed', 'angle', 'non-finite')
 """What `limit_factor`'s code means."""
 
 
-@numba.njit(cache=True)
+@_compiled()
 def limit_factor(theta_dot, q, dt_s, speed_limit, lower, upper):
     r"""
     Return the largest ``f`` in [0, 1] with every joint in its limits, and which limit set it.
@@ -329,7 +342,7 @@ def limit_factor(theta_dot, q, dt_s, speed_limit, lower, upper):
     return factor, (1 if f_speed <= f_angle else 2)
 
 
-@numba.njit(cache=True)
+@_compiled()
 def anchor_gradient_paper(J_C, J_E, H_eff, H_null, omega, w, grad, mu2, k):
     r"""
     Add to ``grad`` (rows: ``w_C``, ``w_C^mu``) their part through ``H_eff(theta)``.
@@ -360,3 +373,6 @@ def anchor_gradient_paper(J_C, J_E, H_eff, H_null, omega, w, grad, mu2, k):
                             + (X[0, 1] - X[1, 0]) * omega[2, i])
         for i in range(omega.shape[1]):
             grad[row, i] -= w[index] * vex_omega[i]
+
+
+kernel_cache.adopt_installed_cache(KERNELS)
