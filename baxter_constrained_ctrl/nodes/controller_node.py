@@ -45,6 +45,7 @@ from .ros_common import (configure_realtime, declare_all, LATCHED, now_s, run_no
                          serving, stamp_ns)
 from ..errors import BaxterCtrlError
 from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
+from ..precompile import preparing_kernels
 from ..resources import urdf_path
 from ..runtime.baxter_robot import (AssemblyStatus, DEFAULT_JOINT_STATE_RATE_HZ,
                                     joint_state_rate_for, RobotStateMonitor)
@@ -87,7 +88,8 @@ class ControllerNode(Node):
         """(period [s], callback): what runs every so often beside the periods."""
         try:
             values = declare_all(self, CONTROLLER_PARAMETERS)
-            self.loop = ControlLoop(ControllerConfig(values), live=True)
+            with preparing_kernels(self.get_logger()):      # compiled or loaded, and how long
+                self.loop = ControlLoop(ControllerConfig(values), live=True)
         except (ParameterException, BaxterCtrlError) as exc:
             raise StartupError(str(exc)) from None
         config = self.loop.config
