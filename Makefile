@@ -17,7 +17,7 @@ $(STAMP): setup.py setup.cfg package.xml tools/build_interfaces.sh $(wildcard in
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test,colcon]'
 	# compile the Numba kernels once into their cache (about 30 s), not in a test or a node
-	$(PY) -c 'from baxter_constrained_ctrl import load_config; from baxter_constrained_ctrl.factory import build_constrained_arm, warm_up; c = load_config(); warm_up(c, build_constrained_arm(c))'
+	$(PY) -m baxter_constrained_ctrl.precompile
 	bash tools/build_interfaces.sh $(VENV)
 	command -v chromium >/dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium)
 	touch $(STAMP)
