@@ -67,17 +67,16 @@ def outlook() -> tuple[str, bool]:
         return '', False
     unavailable = kernel_cache.cache_unavailable()
     if unavailable is not None:
-        return (f'preparing the compiled kernels: compiling them, {COMPILE_ESTIMATE}, at '
+        return (f'preparing the compiled kernels: compiling them ({COMPILE_ESTIMATE}, at '
                 f'every start: {unavailable}; set NUMBA_CACHE_DIR to a writable directory '
-                'to keep them'), True
+                'to keep them)'), True
     directory = kernel_cache.cache_directory(kernels)
     adopted = kernel_cache.adopted_from()
     source = f' (copied from the read-only install, {adopted})' if adopted else ''
     if not kernel_cache.missing(kernels):
         return f'preparing the compiled kernels: loading them from {directory}{source}', False
-    return (f'preparing the compiled kernels: compiling them into {directory} '
-            f'({COMPILE_ESTIMATE}; once after an install that did not compile them: '
-            '`python -m baxter_constrained_ctrl.precompile` does)'), True
+    return (f'preparing the compiled kernels: compiling them (first start after an install '
+            f'that did not, {COMPILE_ESTIMATE}); they are kept in {directory}'), True
 
 
 def summary(counts: KernelCounts, elapsed_s: float) -> str:

@@ -65,7 +65,7 @@ def test_compiled_once_then_loaded_then_in_memory(tmp_path, monkeypatch):
     module = fresh_import(tmp_path)
     cache = tmp_path / '__pycache__'
     (level, before), (_, after) = prepare(monkeypatch, module)
-    assert level == 'warning' and f'compiling them into {cache}' in before
+    assert level == 'warning' and 'compiling them' in before and str(cache) in before
     assert '0 loaded from the cache, 1 compiled' in after
     (level, before), (_, after) = prepare(monkeypatch, fresh_import(tmp_path))
     assert level == 'info' and before.endswith(f'loading them from {cache}')
