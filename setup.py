@@ -73,6 +73,7 @@ def compile_kernels(lib_dir: str, prefix: str | None = None) -> list[str]:
     Where that cannot run (a build without the requirements, e.g. pip's isolated one), it
     says so and the build goes on: the first start compiles them then.
     """
+    lib_dir, prefix = os.path.abspath(lib_dir), prefix and os.path.abspath(prefix)
     env = dict(os.environ)
     env.pop('NUMBA_CACHE_DIR', None)           # the cache beside the installed sources
     for name, path in (('PYTHONPATH', lib_dir), ('AMENT_PREFIX_PATH', prefix)):

@@ -2,13 +2,14 @@
 Locate the package's shared data (URDF, configs) both when colcon- and pip-installed.
 
 A colcon (ament_python) install puts the data in ``<prefix>/share/baxter_constrained_ctrl``,
-found through the ament index. A pip install (editable or not) of this repository keeps
-the data beside the package sources; the source checkout is the fallback.
+found through the ament index. An editable pip install keeps the data beside the package
+sources (the source checkout); a regular one puts it in ``<venv>/share/`` (``sys.prefix``).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+import sys
 
 from .errors import ModelError
 
@@ -20,8 +21,9 @@ def share_directory() -> Path:
     """
     Return the directory that holds ``urdf/`` and ``config/``.
 
-    Order: the ament index (a colcon or apt install), then the source tree this module
-    lives in (a pip editable install or a plain checkout).
+    Order: the ament index (a colcon or apt install), the source tree this module lives
+    in (a pip editable install or a plain checkout), then ``sys.prefix/share`` (a regular
+    pip install, where it puts ``data_files``).
     """
     try:
         from ament_index_python.packages import (
@@ -35,11 +37,14 @@ def share_directory() -> Path:
     except ImportError:
         pass
     source_root = Path(__file__).resolve().parent.parent
-    if (source_root / 'urdf' / DEFAULT_URDF).is_file():
-        return source_root
+    pip_share = Path(sys.prefix) / 'share' / PACKAGE_NAME
+    for share in (source_root, pip_share):
+        if (share / 'urdf' / DEFAULT_URDF).is_file():
+            return share
     raise ModelError(
         f'cannot find the share directory of {PACKAGE_NAME}: not in the ament index '
-        f'(AMENT_PREFIX_PATH) and no urdf/{DEFAULT_URDF} beside {source_root}')
+        f'(AMENT_PREFIX_PATH) and no urdf/{DEFAULT_URDF} beside {source_root} nor in '
+        f'{pip_share}')
 
 
 def urdf_path(name: str = DEFAULT_URDF) -> Path:
