@@ -111,7 +111,7 @@ class DevelopCompiled(develop):
 
     def run(self) -> None:
         super().run()
-        if not self.uninstall:
+        if not getattr(self, 'uninstall', False):     # no such option in newer setuptools
             compile_kernels(os.path.dirname(os.path.realpath(__file__)))   # colcon: a link
 
 
