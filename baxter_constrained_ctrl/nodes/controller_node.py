@@ -50,6 +50,7 @@ from ..interface import (BASE_FRAME, CONTROLLER_NODE, DESIRED_TOPIC, MARKERS_TOP
                          METRICS_TOPIC, ROBOT_DESCRIPTION_TOPIC, START_SERVICE, STOP_SERVICE,
                          TOOL_TOPIC)
 from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
+from ..precompile import preparing_kernels
 from ..resources import urdf_path
 from ..runtime.control_loop import ControlLoop, Mode
 from ..runtime.scene import SceneRecorder
@@ -82,7 +83,8 @@ class ControllerNode(Node):
         """(period [s], callback): what runs every so often beside the periods."""
         try:
             values = declare_all(self, CONTROLLER_PARAMETERS)
-            self.loop = ControlLoop(ControllerConfig(values), live=True)
+            with preparing_kernels(self.get_logger()):      # compiled or loaded, and how long
+                self.loop = ControlLoop(ControllerConfig(values), live=True)
         except (ParameterException, BaxterCtrlError) as exc:
             raise StartupError(str(exc)) from None
         config = self.loop.config
