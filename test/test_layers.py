@@ -17,7 +17,7 @@ LAYERS = (
     {'model', 'trajectory', 'report'},                  # kinematics, paths, run reports
     {'params'},                                         # the parameter schema
     {'controllers'},                                    # closed form, QP, SQP
-    {'factory'},                                        # config -> core objects
+    {'factory', 'precompile'},                          # config -> core objects, kernels
     {'runtime'},                                        # the live loop, plants, timing
     {'bagtools'},                                       # bags: write, analyse, replay
     {'offline'},                                        # simulations, studies, benchmarks
