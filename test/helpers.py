@@ -1,6 +1,9 @@
-"""Shared helpers of the tests: the paper pose, random poses, central differences."""
+"""Shared helpers of the tests: the paper pose, random poses, central differences, waits."""
 
 from __future__ import annotations
+
+import time
+from typing import Callable
 
 from baxter_constrained_ctrl.params import load_config, PAPER_THETA0
 import numpy as np
@@ -41,3 +44,23 @@ def central_difference(f, q: np.ndarray, step: float = 1e-6) -> np.ndarray:
 def default_config(**overrides):
     """Return the built-in defaults with ``overrides`` applied."""
     return load_config(None, overrides)
+
+
+def wait_until(predicate: Callable[[], object], timeout: float, what: str = 'the condition',
+               step: Callable[[], None] | None = None, poll_s: float = 0.05) -> float:
+    """
+    Call ``step()`` (default: sleep ``poll_s`` [s]) until ``predicate()`` is true.
+
+    Returns the monotonic time [s] at which it was; fails the test, naming ``what``, once
+    ``timeout`` [s] have passed without it. The tests wait on what they need this way,
+    never for a fixed time.
+    """
+    end = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > end:
+            raise AssertionError(f'waited {timeout:g} s for {what}, in vain')
+        if step is None:
+            time.sleep(poll_s)
+        else:
+            step()
+    return time.monotonic()

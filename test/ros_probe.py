@@ -4,7 +4,8 @@ A fake Baxter for node tests.
 `Probe` publishes joint states (a shuffled full-Baxter set by default) and records the
 commands, diagnostics and metrics the controller sends; the ``ros`` fixture of conftest.py
 yields a factory of controller nodes, a probe, the context and a single-threaded executor
-spun in bounded loops.
+spun in bounded loops. `spin_until` spins an executor until a condition holds, with a
+deadline: what a test waits for, it waits on.
 """
 
 import random
@@ -12,13 +13,36 @@ import time
 
 from baxter_constrained_ctrl.runtime.mock_arm import BAXTER_JOINTS
 from diagnostic_msgs.msg import DiagnosticArray
-from helpers import THETA0
+from helpers import THETA0, wait_until
 import numpy as np
 import rclpy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 ARM = ['right_s0', 'right_s1', 'right_e0', 'right_e1', 'right_w0', 'right_w1', 'right_w2']
+
+
+def spinner(executor, publish=None, rate_hz: float = 100.0, spin_s: float = 0.002):
+    """Return one bounded step: ``publish()`` when due at ``rate_hz``, then ``spin_once``."""
+    due = [time.monotonic()]
+
+    def step():
+        if publish is not None and time.monotonic() >= due[0]:
+            publish()
+            due[0] += 1.0 / rate_hz
+        executor.spin_once(timeout_sec=spin_s)
+    return step
+
+
+def spin_until(executor, predicate, timeout: float, what: str = 'the condition',
+               publish=None, rate_hz: float = 100.0) -> float:
+    """
+    Spin ``executor`` until ``predicate()`` is true; fail, naming ``what``, after ``timeout``.
+
+    Calls ``publish()`` at ``rate_hz`` meanwhile if given; returns the monotonic time [s]
+    at which the condition held (`helpers.wait_until`).
+    """
+    return wait_until(predicate, timeout, what, spinner(executor, publish, rate_hz))
 
 
 class Probe:
@@ -53,14 +77,26 @@ class Probe:
         self.state_pub.publish(msg)
 
     def spin(self, seconds, publish=None, rate_hz=100.0):
-        """Spin for ``seconds``, calling ``publish()`` at ``rate_hz`` if given."""
+        """
+        Spin for ``seconds``, calling ``publish()`` at ``rate_hz`` if given.
+
+        Only for a stimulus or an observation window of a set length ("no joint states
+        for 0.4 s", "the command stays zero for 0.3 s"); to wait for something, use
+        `spin_until`.
+        """
         end = time.monotonic() + seconds
-        next_pub = time.monotonic()
+        step = spinner(self.executor, publish, rate_hz)
         while time.monotonic() < end:
-            if publish is not None and time.monotonic() >= next_pub:
-                publish()
-                next_pub += 1.0 / rate_hz
-            self.executor.spin_once(timeout_sec=0.002)
+            step()
+
+    def spin_until(self, predicate, timeout=10.0, what='the condition', publish=None,
+                   rate_hz=100.0):
+        """Spin until ``predicate()`` is true (`spin_until`); return the monotonic time."""
+        return spin_until(self.executor, predicate, timeout, what, publish, rate_hz)
+
+    def moving_since(self, start):
+        """Whether a command with a non-zero velocity arrived at or after ``start``."""
+        return any(t >= start and np.abs(c).max() > 0 for t, c in self.commands)
 
     def commands_between(self, start, end):
         """Commands received in [start, end] (monotonic seconds)."""

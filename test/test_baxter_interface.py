@@ -37,6 +37,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import serialize_message
+from ros_probe import spin_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt16
 from std_srvs.srv import Trigger
@@ -182,11 +183,7 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.005)
 
     def spin_until(self, condition, timeout_s, what):
-        end = time.monotonic() + timeout_s
-        while not condition():
-            assert time.monotonic() < end, f'no {what} within {timeout_s:g} s'
-            self.executor.spin_once(timeout_sec=0.01)
-        return time.monotonic()
+        return spin_until(self.executor, condition, timeout_s, what)
 
     def call(self, client, request, timeout_s=10.0):
         assert client.wait_for_service(timeout_sec=timeout_s), f'no {client.srv_name}'
