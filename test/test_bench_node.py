@@ -2,7 +2,7 @@
 The soak: 10 minutes of the trajectory at 500 Hz against the mock (marked slow).
 
 Not in the default run (``-m "not slow"`` in setup.cfg); run it with
-``.venv/bin/python -m pytest -m slow test/test_soak.py`` or ``baxter_ctrl bench --node
+``.venv/bin/python -m pytest -m slow test/test_bench_node.py`` or ``baxter_ctrl bench --node
 --duration 600``. The README reports its figures. ``BAXTER_SOAK_S`` sets a shorter
 duration [s] (to try the test itself, not to measure).
 """
