@@ -39,6 +39,31 @@ def pytest_sessionfinish(session, exitstatus):
     (out / 'reliability.md').write_text(table)
 
 
+@pytest.fixture(scope='session')
+def simulated_bag(tmp_path_factory):
+    """Write a closed-form run of 0.5 s with the package's writer (50 periods)."""
+    from baxter_constrained_ctrl.bagtools.recording import write_simulation_bag
+    from baxter_constrained_ctrl.offline.simulation import simulate
+    from helpers import default_config
+    config = default_config(duration=0.5, controller='closed_form')
+    bag = tmp_path_factory.mktemp('simulated') / 'sim'
+    write_simulation_bag(bag, config, simulate(config, keep_records=True))
+    return bag
+
+
+@pytest.fixture(scope='session')
+def simulated_qp_run(tmp_path_factory):
+    """Simulate 2 s of the QP (raw scaling) and write its bag; return (report, bag)."""
+    from baxter_constrained_ctrl.bagtools.recording import write_simulation_bag
+    from baxter_constrained_ctrl.offline.simulation import simulate
+    from helpers import default_config
+    config = default_config(duration=2.0, scaling='raw')
+    report = simulate(config, 'qp', keep_records=True)
+    bag = tmp_path_factory.mktemp('simulated_qp') / 'sim'
+    write_simulation_bag(bag, config, report)
+    return report, bag
+
+
 @pytest.fixture
 def ros():
     """Yield (make_controller, probe, context, executor) on a fresh rclpy context."""

@@ -1,14 +1,31 @@
-"""Shared helpers of the tests: the paper pose, random poses, central differences, waits."""
+"""
+Shared helpers of the tests: the paper pose, random poses, central differences, waits.
+
+Also the two ways a user's bad input must be refused: by ``baxter_ctrl`` (`cli_refuses`,
+in this process) and by a node started as its own process (`node_refuses`); both check
+the one-line message and record a row of the reliability table.
+"""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+import re
+import shutil
+import subprocess
+import sys
 import time
 from typing import Callable
 
+from baxter_constrained_ctrl import cli
 from baxter_constrained_ctrl.params import load_config, PAPER_THETA0
 import numpy as np
 
 THETA0 = np.array(PAPER_THETA0)
+ROOT = Path(__file__).resolve().parent.parent
+BAGS = ROOT / 'bags'
+NODE_MODULES = {'controller_node': 'baxter_constrained_ctrl.nodes.controller_node',
+                'mock_baxter': 'baxter_constrained_ctrl.nodes.mock_baxter'}
 
 CAMPAIGN: list[dict] = []
 """The reliability table's rows of this test run (written out by conftest.py)."""
@@ -64,3 +81,58 @@ def wait_until(predicate: Callable[[], object], timeout: float, what: str = 'the
         else:
             step()
     return time.monotonic()
+
+
+def cli_refuses(capsys, args, message: str, status: int = 2) -> str:
+    """Run ``baxter_ctrl args`` in-process; check the status and the one-line message."""
+    assert cli.main(list(args)) == status
+    err = capsys.readouterr().err
+    assert message in err, err
+    assert 'Traceback' not in err
+    tmp = re.compile(r'/tmp/pytest-of-[^/\s]+/pytest-\d+/[^/\s]+')
+    shown = tmp.sub('<tmp>', ' '.join(str(a) for a in args))
+    said = tmp.sub('<tmp>', err.strip().splitlines()[-1]).replace('|', '/')
+    record_row(f'`baxter_ctrl {shown[:70]}`', 1, 'one clear line, non-zero exit, no '
+               'traceback, no work done', f'exit {status}: "{said[:100]}"')
+    return err
+
+
+def must_not_run(*_, **__):
+    """Stand in for the work a refused command must never start."""
+    raise AssertionError('the work started before the input was checked')
+
+
+def node_refuses(node: str, args, message: str, tmp_path=None) -> None:
+    """Start ``node --ros-args args`` as its own process: exit 2 and one line naming it."""
+    done = subprocess.run([sys.executable, '-m', NODE_MODULES[node], '--ros-args', *args],
+                          capture_output=True, text=True, timeout=120, env=dict(os.environ))
+    err = done.stderr.strip()
+    assert done.returncode == 2, err
+    assert f'{node}: refusing to start: ' in err and message in err, err
+    assert 'Traceback' not in err and len(err.splitlines()) == 1, err
+    shown = ' '.join(args).replace(str(tmp_path), '<tmp>') if tmp_path else ' '.join(args)
+    record_row(f'`{node} --ros-args {shown[:60]}`', 1, 'exit 2, one line, nothing runs',
+               f'exit 2: "{err.replace(str(tmp_path), "<tmp>") if tmp_path else err}"'[:150])
+
+
+def damaged_sample(tmp_path: Path, how: str = 'truncate', keep: float = 0.75,
+                   metadata: bool = True) -> Path:
+    """
+    Copy the sample bag ``demo_qp`` and damage its MCAP file.
+
+    ``truncate``: cut at ``keep`` of its size (as a killed recording leaves it);
+    ``corrupt``: overwrite 6000 bytes at 3/4. Without ``metadata``, no metadata.yaml.
+    """
+    bag = tmp_path / 'damaged'
+    shutil.copytree(BAGS / 'demo_qp', bag)
+    if not metadata:
+        (bag / 'metadata.yaml').unlink()
+    mcap = next(bag.glob('*.mcap'))
+    size = mcap.stat().st_size
+    with open(mcap, 'r+b') as f:
+        if how == 'truncate':
+            f.truncate(int(size * keep))
+        else:
+            f.seek(int(size * 0.75))
+            f.write(b'\x00\xff' * 3000)
+    return bag

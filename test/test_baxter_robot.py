@@ -1,23 +1,20 @@
 """
-Baxter's own interface: JointCommand, its timeout, the joint-state rate, the enable state.
+Baxter's own interface (runtime/baxter_robot.py): JointCommand, its timeout, rates, enabling.
 
 First without ROS (`runtime.baxter_robot`, the loop's ``robot_disabled`` fault, the bag
 types), then controller_node against mock_baxter as separate processes over DDS with
 ``command_type: baxter_joint_command``: one scripted run (disabled, enabled, e-stopped,
-restarted, stopped, SIGTERM), observed by a probe node, then checked piece by piece; last
-``baxter_ctrl demo --command-type baxter_joint_command`` and its bag.
+restarted, stopped, SIGTERM), observed by a probe node, then checked piece by piece. The
+demo with this command type is in test_demo.py.
 """
 
 import os
 from pathlib import Path
 import random
 import signal
-import subprocess
-import sys
 import time
 
-from baxter_constrained_ctrl.bagtools.analysis import _command_velocities
-from baxter_constrained_ctrl.bagtools.bagio import read_bag, TYPESTORE
+from baxter_constrained_ctrl.bagtools.bagio import TYPESTORE
 from baxter_constrained_ctrl.errors import InvalidInput
 from baxter_constrained_ctrl.model.kinematics import ARM_JOINTS
 from baxter_constrained_ctrl.nodes.processes import start_node, stop_node
@@ -113,15 +110,6 @@ def test_values_are_mapped_by_name_in_any_order():
             (names[:6] + ['left_s0'], values, r"not of this arm: \['left_s0'\]")]:
         with pytest.raises(InvalidInput, match=message):
             values_by_name(names_, values_, ARM_JOINTS)
-
-
-def test_analysis_reads_velocity_mode_joint_commands_by_name():
-    names = list(reversed(ARM_JOINTS))
-    msg = TYPESTORE.types['baxter_core_msgs/msg/JointCommand'](
-        mode=2, command=np.arange(7.0)[::-1].copy(), names=names)
-    np.testing.assert_array_equal(_command_velocities(msg, list(ARM_JOINTS)), np.arange(7.0))
-    msg.mode = 1                                  # position mode: not velocities
-    assert _command_velocities(msg, list(ARM_JOINTS)) is None
 
 
 def test_the_loop_refuses_to_track_until_the_robot_is_ready():
@@ -384,17 +372,3 @@ def test_the_mock_maps_names_honours_the_timeout_and_refuses_position_mode(run):
     np.testing.assert_allclose(run['velocity_at_0_5_s'], run['wanted_velocity'])
     assert 0.9 <= run['held_after_s'] <= 1.5
     assert not np.any(run['position_mode_velocity'])
-
-
-def test_the_demo_runs_with_joint_commands(tmp_path):
-    bag = tmp_path / 'bag'
-    result = subprocess.run(
-        [sys.executable, '-m', 'baxter_constrained_ctrl', 'demo', '--command-type',
-         'baxter_joint_command', '--duration', '2', '--bag', str(bag)],
-        capture_output=True, text=True, timeout=60)
-    assert result.returncode == 0, result.stderr[-3000:]
-    commands = [m.msg for m in read_bag(bag, [COMMANDS])]
-    assert all(m.mode == 2 for m in commands) and any(np.any(m.command) for m in commands)
-    assert not np.any(commands[-1].command)
-    states = [m.msg for m in read_bag(bag, ['/robot/state'])]
-    assert states and all(s.enabled for s in states)

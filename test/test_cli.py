@@ -1,10 +1,29 @@
-"""``baxter_ctrl`` as users run it: JSON out, errors as one line, never a traceback."""
+"""
+``baxter_ctrl`` as users run it: JSON out, bad input refused in one line, never a traceback.
+
+Bad input (parameter files, outputs, arguments) is refused with one clear line and a
+non-zero exit before any work starts. The CLI runs in-process through `cli.main`
+(`helpers.cli_refuses`) unless a real process is the point: the entry point, a pipe,
+a signal.
+"""
 
 import json
+import os
+from pathlib import Path
+import signal
 import subprocess
 import sys
+import tempfile
+import time
 
-from helpers import THETA0
+from baxter_constrained_ctrl import cli
+from baxter_constrained_ctrl.bagtools import analysis, recording
+from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
+from baxter_constrained_ctrl.bagtools.recording import write_simulation_bag
+from baxter_constrained_ctrl.errors import InvalidParameter
+from baxter_constrained_ctrl.offline import pareto, simulation
+from baxter_constrained_ctrl.params import load_config, read_node_parameters
+from helpers import BAGS, cli_refuses, must_not_run, ROOT, THETA0
 import pytest
 
 Q = ','.join(f'{x:.12f}' for x in THETA0)
@@ -66,3 +85,187 @@ def test_simulate_writes_its_json_report(tmp_path):
     assert report['steps'] == 100 and report['controller'] == 'closed_form'
     assert set(report['step_time_ms']) == {'median', 'p99', 'max'}
     assert 'closed_form alpha=' in result.stdout
+
+
+# --- parameter files ---------------------------------------------------------------------
+
+def params_file(tmp_path, text, name='p.yaml'):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize('text, message', [
+    ('controler_node:\n  ros__parameters:\n    alpha: 0.5\n',
+     "unknown node name 'controler_node' at the top level; known: controller_node, "
+     '/controller_node, mock_baxter, /mock_baxter, /**'),
+    ('controller_node:\n  ros_parameters:\n    alpha: 0.5\n',
+     "controller_node must map to {ros__parameters: {...}}; found 'ros_parameters'"),
+    ('mock_baxter:\n  ros__parameters:\n    publish_rate_hz: 100.0\n',
+     'no controller_node section (it configures only mock_baxter)'),
+    ('controller_node:\n  ros__parameters:\n    rate_hz: 50\n',
+     'rate_hz: 50 is an integer but rate_hz is a floating-point parameter, which ROS 2 '
+     'refuses: write 50.0'),
+    ('', 'no controller_node section (the file is empty)'),
+    ('mock_baxter:\n  ros__parameters:\n    publish_rat_hz: 200.0\n'
+     'controller_node:\n  ros__parameters:\n    alpha: 0.5\n',
+     "mock_baxter: unknown parameter 'publish_rat_hz'"),
+    ('controller_node:\n  ros__parameters:\n    constraint_normals: [0, 1, 0]\n',
+     'constraint_normals: [0, 1, 0] holds integers'),
+])
+def test_parameter_files_the_node_would_refuse_are_refused_offline(tmp_path, capsys, text,
+                                                                   message, monkeypatch):
+    monkeypatch.setattr(simulation, 'simulate', must_not_run)
+    cli_refuses(capsys, ['simulate', '--config', params_file(tmp_path, text)], message)
+
+
+def test_a_slash_node_name_is_read_like_the_plain_one(tmp_path):
+    path = params_file(tmp_path, '/controller_node:\n  ros__parameters:\n    alpha: 0.9\n')
+    assert load_config(path).alpha == 0.9
+
+
+def test_a_mock_section_is_readable_and_checked(tmp_path):
+    path = params_file(tmp_path, 'mock_baxter:\n  ros__parameters:\n'
+                                 '    publish_rate_hz: 200.0\n')
+    assert read_node_parameters(path, 'mock_baxter') == {'publish_rate_hz': 200.0}
+    assert read_node_parameters(ROOT / 'config' / 'controller.yaml',
+                                'mock_baxter')['publish_rate_hz'] == 100.0
+    bad = params_file(tmp_path, 'mock_baxter:\n  ros__parameters:\n    latency: -1.0\n', 'b.yaml')
+    with pytest.raises(InvalidParameter, match=r'mock_baxter: latency must be in \[0, 5\]'):
+        read_node_parameters(bad, 'mock_baxter')
+
+
+# --- outputs checked before the work -------------------------------------------------------
+
+@pytest.fixture
+def unwritable(tmp_path):
+    """Yield a directory this process cannot write in (as root, /sys)."""
+    directory = tmp_path / 'read-only'
+    directory.mkdir()
+    directory.chmod(0o555)
+    for candidate in (directory, Path('/sys')):
+        try:
+            with tempfile.NamedTemporaryFile(dir=candidate):
+                pass
+        except OSError:
+            yield candidate
+            break
+    else:
+        pytest.skip('no unwritable directory here')
+    directory.chmod(0o755)
+
+
+def test_simulate_outputs_are_checked_before_the_run(tmp_path, capsys, monkeypatch, unwritable):
+    monkeypatch.setattr(simulation, 'simulate', must_not_run)
+    cli_refuses(capsys, ['simulate', '--json', str(tmp_path / 'no' / 'd' / 'r.json')],
+                f'--json {tmp_path}/no/d/r.json: the directory {tmp_path}/no/d does not exist')
+    a_file = tmp_path / 'file'
+    a_file.write_text('')
+    cli_refuses(capsys, ['simulate', '--bag', f'{a_file}/x'], f'{a_file} is not a directory')
+    cli_refuses(capsys, ['simulate', '--bag', f'{unwritable}/x'], f'cannot write in {unwritable}')
+    cli_refuses(capsys, ['simulate', '--json', f'{unwritable}/r.json'],
+                f'cannot write in {unwritable}')
+    cli_refuses(capsys, ['simulate', '--bag', str(tmp_path)],
+                f'--bag {tmp_path} exists already; give a new directory')
+
+
+def test_sweep_plot_needs_an_image_suffix(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(pareto, 'sweep', must_not_run)
+    cli_refuses(capsys, ['sweep', '--plot', str(tmp_path / 'f.txt')],
+                'matplotlib cannot write a .txt file; give one of')
+
+
+def test_analyze_plots_directory_is_checked_first(capsys, monkeypatch, unwritable):
+    monkeypatch.setattr(analysis, 'analyze_bag', must_not_run)
+    cli_refuses(capsys, ['analyze', str(BAGS / 'demo_qp'), '--plots', f'{unwritable}/figs'],
+                f'--plots {unwritable}/figs: cannot write in {unwritable}')
+
+
+def test_demo_config_and_bag_are_checked_before_any_node_starts(tmp_path, capsys,
+                                                                monkeypatch, unwritable):
+    from baxter_constrained_ctrl.nodes import demo
+    monkeypatch.setattr(demo, 'run_demo', must_not_run)
+    cli_refuses(capsys, ['demo', '--config', '/nonexistent.yaml', '--bag', str(tmp_path / 'b')],
+                'cannot read parameter file /nonexistent.yaml')
+    cli_refuses(capsys, ['demo', '--bag', f'{unwritable}/b'], f'cannot write in {unwritable}')
+    cli_refuses(capsys, ['demo', '--bag', str(tmp_path)], 'exists already')
+    cli_refuses(capsys, ['demo', '--duration', '-1', '--bag', str(tmp_path / 'b')],
+                'duration must be in [0, 1e+06], got -1.0')
+
+
+# --- arguments: a run shorter than a period, inspect --q, bench --node --------------------
+
+@pytest.mark.parametrize('args', [('simulate',), ('sweep', '--alphas', '0:1:0.5')])
+def test_a_run_shorter_than_one_period_is_refused(capsys, args):
+    cli_refuses(capsys, [*args, '--set', 'duration=0.001'],
+                'duration = 0.001 s is shorter than one control period (T = 1 / rate_hz = 0.01 s)')
+
+
+def test_inspect_accepts_q_values_starting_with_a_minus(capsys):
+    q = '-0.3,0.1,0.2,0.3,0.1,0.2,0.1'
+    for args in (['--q', q], [f'--q={q}']):
+        assert cli.main(['inspect', *args]) == 0
+        assert '[-0.3000, +0.1000' in capsys.readouterr().out
+
+
+def test_inspect_refuses_q_outside_the_joint_limits(capsys):
+    cli_refuses(capsys, ['inspect', '--q', '100,0,0,0,0,0,0'],
+                '--q is outside the joint limits [rad]: right_s0 = 100 not in [-1.7')
+
+
+def test_bench_node_refuses_what_it_would_ignore_or_die_of(capsys, tmp_path):
+    cli_refuses(capsys, ['bench', '--node', '--set', 'alpha=0.1'],
+                'bench --node does not apply --set (it runs the QP at --rate for --duration); '
+                'put the parameters in a --config file', status=2)
+    cli_refuses(capsys, ['bench', '--node', '--duration', '-1'],
+                '--duration must be a number of seconds > 0, got -1')
+    cli_refuses(capsys, ['bench', '--node', '--rate', '0'],
+                '--rate must be in (0, 2000] Hz, got 0')
+    cli_refuses(capsys, ['bench', '--node', '--config', str(tmp_path / 'none.yaml')],
+                'cannot read parameter file')
+
+
+# --- pipes and interrupts -------------------------------------------------------------------
+
+def test_a_closed_pipe_ends_the_output_quietly():
+    inspect = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl', 'inspect',
+                                '--q', Q], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    inspect.stdout.close()            # `| head -0`: the reader is gone before the output
+    err = inspect.stderr.read().decode()
+    assert inspect.wait(timeout=60) == 141
+    assert 'Traceback' not in err and 'BrokenPipeError' not in err
+
+
+def test_an_interrupt_says_closed_and_readable_only_when_something_was_recorded(
+        tmp_path, capsys, monkeypatch):
+    def interrupted(*_, **__):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(simulation, 'simulate', interrupted)
+    assert cli.main(['simulate', '--bag', str(tmp_path / 'b')]) == 130
+    assert capsys.readouterr().err == 'baxter_ctrl: interrupted; nothing was recorded\n'
+    monkeypatch.undo()
+
+    def recorded_then_interrupted(bag, config, report):
+        write_simulation_bag(bag, config, report)
+        raise KeyboardInterrupt
+    monkeypatch.setattr(recording, 'write_simulation_bag', recorded_then_interrupted)
+    bag = tmp_path / 'c'
+    assert cli.main(['simulate', '--bag', str(bag), '--set', 'duration=0.05',
+                     '--controller', 'closed_form']) == 130
+    assert f'interrupted; what was recorded is closed and readable: {bag}' in \
+        capsys.readouterr().err
+    assert analyze_bag(bag)['complete'] is True
+
+
+def test_ctrl_c_in_a_sweep_prints_one_line():
+    sweep_ = subprocess.Popen(
+        [sys.executable, '-m', 'baxter_constrained_ctrl', 'sweep', '--alphas', '0:1:0.1',
+         '--jobs', '2'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True,
+        # a shell's background job ignores SIGINT, and Python keeps that: undo it
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(6.0)                   # imports done, both workers simulating
+    os.killpg(sweep_.pid, signal.SIGINT)    # what a terminal's Ctrl-C does: the whole group
+    _, err = sweep_.communicate(timeout=60)
+    assert sweep_.returncode == 130
+    assert err.strip().splitlines() == ['baxter_ctrl: interrupted; nothing was recorded']

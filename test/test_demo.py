@@ -1,22 +1,31 @@
 """
-The demo as users run it: mock_baxter and controller_node as separate processes over DDS.
+``baxter_ctrl demo``: mock_baxter and controller_node as separate processes over DDS, recorded.
 
 10 s of the paper trajectory, recorded into a rosbag2 MCAP bag, then checked from the bag:
 the tracking error, the constraint velocity recomputed from the recorded joint states,
-the limits, and the last command being zero after the controller is stopped.
+the limits, and the last command being zero after the controller is stopped. Demos that
+are interfered with (the mock frozen, the demo interrupted or killed) run on their own;
+the demo's nodes must never outlive it, and what it recorded must stay readable.
 """
 
 import os
+from pathlib import Path
 import signal
+import subprocess
+import sys
 import threading
 import time
 
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
 from baxter_constrained_ctrl.bagtools.replay import replay_bag
+from baxter_constrained_ctrl.errors import BagError
 from baxter_constrained_ctrl.nodes.demo import run_demo
+from helpers import record_row
 from mcap.reader import make_reader
 import numpy as np
 import pytest
+
+COMMANDS = '/robot/limb/right/joint_command'
 
 
 @pytest.fixture(scope='module')
@@ -63,6 +72,39 @@ def test_the_bag_is_readable_by_mcap_and_ends_with_a_zero_command(demo_run):
     np.testing.assert_array_equal(commands[-1].data, 0.0)
 
 
+def test_the_demo_runs_with_joint_state_commands(tmp_path):
+    # issue 17 item 6: it waited 33 s and named the wrong cause; the mock now takes the
+    # controller's command type from the demo
+    # (qp_time_limit 0: the live QP's wall-clock budget would turn a preemption of this
+    # loaded machine into a fallback; that budget is tested in test_qp.py)
+    done = subprocess.run([sys.executable, '-m', 'baxter_constrained_ctrl', 'demo',
+                           '--duration', '3', '--set', 'command_type=joint_state', '--set',
+                           'qp_time_limit=0', '--bag', str(tmp_path / 'bag')],
+                          capture_output=True, text=True, timeout=120, env=dict(os.environ))
+    assert done.returncode == 0, done.stderr[-2000:]
+    summary = [line for line in done.stdout.splitlines() if not line.startswith('[')]
+    assert any(line.startswith('run of 3.0 s') for line in summary), summary
+    assert any('QP fallbacks 0' in line for line in summary), summary
+    record_row('`baxter_ctrl demo --duration 3 --set command_type=joint_state`', 1,
+               'runs, recorded, analysed', 'exit 0, "run of 3.0 s", commands as JointState')
+
+
+def test_the_demo_runs_with_joint_commands(tmp_path):
+    bag = tmp_path / 'bag'
+    result = subprocess.run(
+        [sys.executable, '-m', 'baxter_constrained_ctrl', 'demo', '--command-type',
+         'baxter_joint_command', '--duration', '2', '--bag', str(bag)],
+        capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr[-3000:]
+    commands = [m.msg for m in read_bag(bag, [COMMANDS])]
+    assert all(m.mode == 2 for m in commands) and any(np.any(m.command) for m in commands)
+    assert not np.any(commands[-1].command)
+    states = [m.msg for m in read_bag(bag, ['/robot/state'])]
+    assert states and all(s.enabled for s in states)
+
+
+# --- demos interfered with ----------------------------------------------------------------
+
 def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
     # the mock frozen for 0.4 s, 2 s into tracking (as when this machine stalls): the
     # controller stops on stale input and waits; the demo, as operator, starts it again
@@ -91,3 +133,115 @@ def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
     replay = replay_bag(tmp_path / 'bag')
     assert replay['runs'] == result['runs'] and replay['runs_replayed'] == 1
     assert replay['max_abs_difference_rad_s'] < 1e-6 < replay['max_abs_recorded_rad_s']
+
+
+def test_an_interrupted_demo_leaves_a_readable_bag(tmp_path):
+    bag = tmp_path / 'interrupted'
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    demo = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl', 'demo',
+                             '--duration', '30', '--bag', str(bag)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 60
+    output = ''
+    for line in demo.stdout:
+        output += line
+        if 'tracking started' in line or time.monotonic() > deadline:
+            break
+    time.sleep(3.0)
+    # both nodes run with the bag's parameters.yaml on their command lines
+    assert sorted(nodes_started_with(bag / 'parameters.yaml')) == [
+        'controller_node', 'mock_baxter'], output
+    demo.send_signal(signal.SIGTERM)
+    rest, _ = demo.communicate(timeout=60)
+    output += rest
+    assert demo.returncode == 130, output
+    assert 'Traceback' not in output
+    assert (bag / 'metadata.yaml').is_file()
+    states = list(read_bag(bag, ['/robot/joint_states']))
+    assert len(states) > 100
+    # the nodes were stopped too: nothing of the demo keeps running
+    assert nodes_started_with(bag / 'parameters.yaml') == []
+
+
+def nodes_started_with(params):
+    """Return the package's nodes whose command line names the parameter file ``params``."""
+    # argv from /proc, whole: ``ps`` cuts its lines at the terminal's width
+    nodes = []
+    for cmdline in Path('/proc').glob('[0-9]*/cmdline'):
+        try:
+            argv = cmdline.read_bytes().decode(errors='replace').split('\0')
+        except OSError:                        # the process ended meanwhile
+            continue
+        modules = [a for a in argv if a.startswith('baxter_constrained_ctrl.nodes.')]
+        if str(params) in argv and modules:
+            nodes.append(modules[0].rsplit('.', 1)[1])
+    return nodes
+
+
+def command_line(pid: int) -> str:
+    """Return the command line of ``pid``, '' if it is gone."""
+    try:
+        return Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ').decode()
+    except OSError:
+        return ''
+
+
+def recorded_span_s(bag: Path) -> float:
+    """Return the span [s] of the joint states readable in ``bag`` while it is written."""
+    stamps = []
+    try:
+        for m in read_bag(bag, ['/robot/joint_states']):
+            stamps.append(m.timestamp_ns)
+    except BagError:
+        pass                                  # not closed: what is there so far
+    return (stamps[-1] - stamps[0]) * 1e-9 if len(stamps) > 1 else 0.0
+
+
+def running(pid: int) -> bool:
+    """Whether ``pid`` is a live process (not gone, not a zombie)."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except OSError:
+        return False
+
+
+def test_the_demo_s_nodes_die_with_it_even_by_sigkill(tmp_path):
+    # the output goes to a file: a pipe nobody reads any more would fill and block the nodes
+    log = tmp_path / 'demo.log'
+    with open(log, 'w') as out:
+        demo = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl', 'demo',
+                                 '--duration', '20', '--bag', str(tmp_path / 'bag')],
+                                stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ))
+    pids = []
+    deadline = time.monotonic() + 90
+    while not pids:
+        assert time.monotonic() < deadline, log.read_text()[-2000:]
+        time.sleep(0.1)
+        for line in log.read_text().splitlines():
+            if 'started (pids' in line:
+                pids = [int(p) for p in line.split('(pids ')[1].split(')')[0].split(', ')]
+    assert len(pids) == 2
+    # kill it once 2 s of joint states are in closed chunks (issue 17 item 14)
+    deadline = time.monotonic() + 90
+    while recorded_span_s(tmp_path / 'bag') < 2.0:
+        assert time.monotonic() < deadline, 'the demo recorded nothing in 90 s'
+        time.sleep(0.5)
+    demo.send_signal(signal.SIGKILL)
+    demo.wait()
+    deadline = time.monotonic() + 15
+    while time.monotonic() < deadline and any(running(p) for p in pids):
+        time.sleep(0.1)
+    alive = {p: command_line(p) for p in pids if running(p)}
+    for p in alive:
+        os.kill(p, signal.SIGKILL)
+    assert alive == {}
+    assert (tmp_path / 'bag' / 'parameters.yaml').is_file()       # no temporary directory
+    # what was recorded up to the last half-second chunk is there to read
+    states = []
+    with pytest.raises(BagError, match='not closed|cut off'):
+        for m in read_bag(tmp_path / 'bag', ['/robot/joint_states']):
+            states.append(m.timestamp_ns)
+    assert len(states) > 100 and (states[-1] - states[0]) * 1e-9 > 1.0
+    record_row('demo killed with SIGKILL', 1, 'both nodes exit (parent-death signal), '
+               'the bag readable', f'both nodes exited; {len(states)} joint states read '
+               'back from the killed recording')

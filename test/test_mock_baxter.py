@@ -1,20 +1,113 @@
 """
-mock_baxter's fault injection, in-process: dropped states, latency, position noise.
+mock_baxter: it integrates the commands it takes, stops without them, injects faults.
 
-Each test runs one `MockBaxter` (publishing at 100 Hz, seeded) on the ``ros`` fixture's
-executor with bounded spins, and compares what the probe received with what the mock
-published and when it sampled it.
+In-process tests run one `MockBaxter` on the ``ros`` fixture's executor with bounded spins
+(fault injection: publishing at 100 Hz, seeded) and compare what the probe received with
+what the mock published and when it sampled it; as its own process it must stop the arm
+once the controller is killed, and refuse bad parameters at start-up in one line.
 """
+
+import os
+import signal
+import subprocess
+import sys
+import time
 
 from baxter_constrained_ctrl.nodes.mock_baxter import MockBaxter
 from baxter_constrained_ctrl.runtime.mock_arm import BAXTER_JOINTS
-from helpers import THETA0
+from helpers import node_refuses, THETA0
 import numpy as np
 import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from ros_probe import ARM
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
+MARGIN_S = 0.03          # DDS delivery and executor scheduling on a loaded 2-core machine
+JOINT_STATE_COMMANDS = '/test/joint_state_commands'
+
+
+# --- commands: integrated, by name, stopped after the timeout -----------------------------
+
+def test_mock_integrates_commands_and_stops_after_the_timeout(ros):
+    _, probe, context, executor = ros
+    mock = MockBaxter(context=context)
+    executor.add_node(mock)
+    received = []                                     # when the mock took each command
+    take = mock.arm.command
+    mock.arm.command = lambda theta_dot, now_s: (received.append(now_s),
+                                                 take(theta_dot, now_s))
+    states = []
+    probe.node.create_subscription(JointState, '/robot/joint_states',
+                                   lambda m: states.append(m), 100)
+    pub = probe.node.create_publisher(Float64MultiArray,
+                                      '/right_arm_velocity_controller/commands', 10)
+    command = [0.1, 0, 0, 0, 0, 0, 5.0]               # w2 over its 4 rad/s limit
+    probe.spin(0.5, lambda: pub.publish(Float64MultiArray(data=command)))
+    probe.spin(0.5)                                   # no more commands
+    mock.destroy_node()
+    assert set(states[-1].name) == set(BAXTER_JOINTS)
+    assert len(received) > 10 and mock.arm.clock_s > received[-1] + 0.2
+    # it moved from the first command it took until 0.2 s after the last one (its own
+    # clock, 1 ms steps), at 0.1 rad/s on s0 and at w2's 4 rad/s limit, then held
+    moving_s = received[-1] + 0.2 - received[0]
+    q = dict(zip(states[-1].name, states[-1].position))
+    assert q['right_s0'] == pytest.approx(THETA0[0] + 0.1 * moving_s, abs=0.1 * 2e-3)
+    assert q['right_w2'] == pytest.approx(THETA0[6] + 4.0 * moving_s, abs=4.0 * 2e-3)
+    v = dict(zip(states[-1].name, states[-1].velocity))
+    assert v['right_s0'] == v['right_w2'] == 0.0      # stopped after 0.2 s without command
+    assert mock.arm.timeouts == 1
+
+
+def test_dynamic_mock_publishes_every_joint_with_velocity_and_effort(ros):
+    _, probe, context, executor = ros
+    mock = MockBaxter(context=context, parameter_overrides=[
+        Parameter('plant', value='dynamic'), Parameter('publish_rate_hz', value=100.0),
+        Parameter('jitter', value=0.002)])
+    executor.add_node(mock)
+    states = []
+    probe.node.create_subscription(JointState, '/robot/joint_states',
+                                   lambda m: states.append(m), 100)
+    pub = probe.node.create_publisher(Float64MultiArray,
+                                      '/right_arm_velocity_controller/commands', 10)
+    command = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    command[3] = 0.2                                  # e1
+    probe.spin(0.6, lambda: pub.publish(Float64MultiArray(data=command)))
+    mock.destroy_node()
+    assert len(states) >= 30                          # its own 100 Hz clock
+    last = states[-1]
+    assert set(last.name) == set(BAXTER_JOINTS)
+    assert len(last.velocity) == len(last.effort) == len(last.name)
+    v = dict(zip(last.name, last.velocity))
+    effort = dict(zip(last.name, last.effort))
+    assert v['right_e1'] == pytest.approx(0.2, rel=0.05)     # the servo has settled
+    assert abs(effort['right_s1']) > 10.0             # holding the arm up against gravity
+    stamps = [s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 for s in states]
+    assert all(b >= a for a, b in zip(stamps, stamps[1:]))   # jitter keeps the order
+
+
+def test_the_mock_executes_joint_state_commands(ros):
+    _, probe, context, executor = ros
+    mock = MockBaxter(context=context, parameter_overrides=[
+        Parameter('command_type', value='joint_state'),
+        Parameter('command_topic', value=JOINT_STATE_COMMANDS)])
+    executor.add_node(mock)
+    publisher = probe.node.create_publisher(JointState, JOINT_STATE_COMMANDS, 10)
+    names = list(reversed(ARM))                          # any order, by name
+    velocity = {'right_s0': 0.1, 'right_w2': -0.2}
+    try:
+        probe.spin(0.3, lambda: publisher.publish(JointState(
+            name=names, velocity=[velocity.get(n, 0.0) for n in names])))
+    finally:
+        executor.remove_node(mock)
+        mock.destroy_node()
+    np.testing.assert_allclose(mock.arm.velocity, [0.1, 0, 0, 0, 0, 0, -0.2])
+    assert mock.arm.q[0] > THETA0[0] and mock.arm.q[6] < THETA0[6]
+
+
+# --- fault injection: dropped states, latency, position noise -----------------------------
 
 def run_mock(ros, seconds, **parameters):
     """Spin a mock with ``parameters``; return its timer ticks and (receipt ns, msg)s."""
@@ -97,3 +190,58 @@ def test_position_noise_has_the_asked_spread_on_the_arm_only(ros):
     for _, msg in received:
         q = dict(zip(msg.name, msg.position))
         assert all(q[j] == 0.0 for j in others)
+
+
+# --- as its own process -------------------------------------------------------------------
+
+def test_controller_killed_the_mock_stops_the_arm_within_0_2_s(campaign):
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    context = rclpy.context.Context()
+    rclpy.init(context=context, args=[])
+    node = rclpy.create_node('watcher', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    states = []
+    node.create_subscription(JointState, '/robot/joint_states',
+                             lambda m: states.append((time.monotonic(), m)), 100)
+    processes = [subprocess.Popen([sys.executable, '-m',
+                                   f'baxter_constrained_ctrl.nodes.{name}'], env=env)
+                 for name in ('mock_baxter', 'controller_node')]
+    try:
+        def moving(msg):
+            v = dict(zip(msg.name, msg.velocity))
+            return any(abs(v[j]) > 0 for j in ARM)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (states and moving(states[-1][1])):
+            executor.spin_once(timeout_sec=0.01)
+        assert states and moving(states[-1][1]), 'the arm never moved'
+        processes[1].send_signal(signal.SIGKILL)
+        killed = time.monotonic()
+        end = killed + 1.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        still = [t - killed for t, m in states if t > killed and moving(m)]
+        stopped_after = max(still, default=0.0)
+        assert stopped_after <= 0.2 + 0.02 + MARGIN_S
+        assert not moving(states[-1][1])
+    finally:
+        for p in processes:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+                p.wait(timeout=10)
+        node.destroy_node()
+        executor.shutdown()
+        rclpy.shutdown(context=context)
+    campaign('controller killed with SIGKILL', 1, 'mock stops the arm within 0.2 s',
+             f'last moving joint state {stopped_after * 1e3:.0f} ms after the kill')
+
+
+@pytest.mark.parametrize('args, message', [
+    (['-p', 'executor:=bogus'], "executor must be one of events, single_threaded, got 'bogus'"),
+    (['-p', 'command_type:=bogus'], 'command_type must be one of'),
+    (['-p', 'publish_rat_hz:=200.0'], 'unknown parameter(s) publish_rat_hz for mock_baxter'),
+    (['-p', 'initial_joint_positions:=[5.0,0.0,0.0,0.0,0.0,0.0,0.0]'],
+     'initial joint positions outside the joint limits [rad]: right_s0 = 5 not in'),
+])
+def test_mock_refuses_bad_parameters(args, message):
+    node_refuses('mock_baxter', args, message)
