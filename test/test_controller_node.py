@@ -1,16 +1,18 @@
 """
-controller_node: joint states in, commands out; bad and lost input, parameters, services,
-other commanders, the production period loop, shutdown.
+controller_node: joint states in, commands out, whatever the input, parameters or shutdown.
 
-In-process tests use the ``ros`` fixture (own context, single-threaded executor, bounded
-spins; conftest.py) with the probe playing Baxter (ros_probe.py); the node runs as its
-own process, as a launch file starts it, where its ``main()`` is the point (start-up
-refusals, SIGTERM) and against mock_baxter killed and restarted. The scenarios of bad
-and lost input record rows of the reliability table (`campaign` fixture).
+Joint states matched by name, bad and lost input, parameters, services, other commanders,
+the production period loop, the zero command on shutdown. In-process tests use the
+``ros`` fixture (own context, single-threaded executor, bounded spins; conftest.py) with
+the probe playing Baxter (ros_probe.py). The node runs as its own process, as a launch
+file starts it, where its ``main()`` is the point (start-up refusals, SIGTERM), and
+against mock_baxter killed and restarted. The scenarios of bad and lost input record
+rows of the reliability table (`campaign` fixture).
 """
 
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -26,7 +28,6 @@ from helpers import node_refuses, THETA0
 import numpy as np
 import pytest
 from rcl_interfaces.srv import SetParameters
-import rclpy
 from rclpy.parameter import Parameter
 from ros_probe import ARM
 from sensor_msgs.msg import JointState
@@ -35,6 +36,7 @@ from std_srvs.srv import Trigger
 TIMEOUT_S = 0.1          # joint_state_timeout of the bad- and lost-input scenarios
 PERIOD_S = 0.01
 MARGIN_S = 0.03          # DDS delivery and executor scheduling on a loaded 2-core machine
+BAD_S = 0.2              # how long each bad joint state is published
 
 # The probe listens for Float64MultiArray on the default command topic, and one process
 # cannot hold one topic with two types: the JointState commands go to a topic of their own.
@@ -48,13 +50,12 @@ def test_shuffled_full_baxter_joint_state_is_matched_by_name(ros):
     # body anchor: the command keeps n.v_C = 0 exactly at the state it was computed for
     # (with the world anchor it is -k_c g, the feedback of section 9)
     node = make(controller='closed_form', constraint_anchor='body')
-    probe.spin(1.0, probe.publish)
+    probe.spin_until(lambda: sum(np.abs(c).max() > 0 for _, c in probe.commands) >= 10
+                     and probe.metrics, 10.0, '10 commands of motion', probe.publish)
     assert node.loop.mode == 'tracking'
     np.testing.assert_allclose(node.loop._input.q, THETA0)
-    moving = [c for _, c in probe.commands if np.abs(c).max() > 0]
-    assert moving, 'the controller never commanded a motion'
     assert all(c.size == 7 and np.all(np.isfinite(c)) for _, c in probe.commands)
-    assert probe.metrics and probe.metrics[-1]['constraint_velocity_mm_s'] < 1e-9
+    assert probe.metrics[-1]['constraint_velocity_mm_s'] < 1e-9
 
 
 def test_joint_state_commands_name_the_joints_and_carry_the_velocities(ros):
@@ -67,9 +68,10 @@ def test_joint_state_commands_name_the_joints_and_carry_the_velocities(ros):
     node = make(controller='closed_form', command_type='joint_state',
                 command_topic=JOINT_STATE_COMMANDS, constraint_anchor='body',
                 delay_compensation=False)
-    probe.spin(1.0, probe.publish)
+    probe.spin_until(lambda: len(commands) > 20 and sum(
+        np.abs(m.velocity).max() > 1e-3 for m in commands if len(m.velocity)) > 10,
+        10.0, '20 JointState commands, 10 of them moving', probe.publish)
     assert node.loop.mode == 'tracking'
-    assert len(commands) > 20
     assert probe.commands == []                         # nothing as Float64MultiArray
     evaluation = build_constrained_arm(load_config(None)).evaluate(THETA0)
     moving = 0
@@ -133,13 +135,13 @@ def test_bad_joint_states_give_zero_commands_a_diagnostic_and_recovery(
         ros, campaign, name, message, publish_bad):
     make, probe, *_ = ros
     node = make(controller='closed_form', joint_state_timeout=TIMEOUT_S)
-    probe.spin(0.5, probe.publish)
-    assert node.loop.mode == 'tracking'
+    probe.spin_until(lambda: node.loop.mode == 'tracking' and probe.moving_since(0), 10.0,
+                     'tracking', probe.publish)
     tries = 3
     for _ in range(tries):
         diagnostics_before = len(probe.diagnostics)
         bad_from = time.monotonic()
-        probe.spin(0.3, lambda: publish_bad(probe))
+        probe.spin(BAD_S, lambda: publish_bad(probe))      # the stimulus: only bad states
         bad_until = time.monotonic()
         during = probe.commands_between(bad_from + PERIOD_S + MARGIN_S, bad_until)
         assert during and all(np.all(c == 0.0) for c in during), name
@@ -147,9 +149,10 @@ def test_bad_joint_states_give_zero_commands_a_diagnostic_and_recovery(
         assert any(message in m for m in messages), (name, messages[-3:])
         assert 'invalid_input' in probe.faults(diagnostics_before) or \
             'stale_input' in probe.faults(diagnostics_before)
-        probe.spin(0.5, probe.publish)
-        after = probe.commands_between(bad_until + 0.3, time.monotonic())
-        assert node.loop.mode == 'tracking' and any(np.abs(c).max() > 0 for c in after)
+        # recovered: still moving 0.3 s after the last bad state
+        probe.spin_until(lambda: probe.moving_since(bad_until + 0.3), 10.0,
+                         f'a non-zero command 0.3 s after {name}', probe.publish)
+        assert node.loop.mode == 'tracking'
     campaign(f'joint state: {name}', tries,
              'zeros while bad, diagnostic names it, recovery on good input',
              f'zeros ({len(during)} commands in the last bad window), "{message}" in '
@@ -160,8 +163,8 @@ def test_bad_joint_states_give_zero_commands_a_diagnostic_and_recovery(
 def test_stale_and_lost_input_zero_the_command_in_time_and_resume(ros, campaign, pattern):
     make, probe, *_ = ros
     node = make(controller='closed_form', joint_state_timeout=TIMEOUT_S)
-    probe.spin(0.5, probe.publish)
-    assert node.loop.mode == 'tracking'
+    probe.spin_until(lambda: node.loop.mode == 'tracking' and probe.moving_since(0), 10.0,
+                     'tracking', probe.publish)
     latest_zero = []
     for _ in range(3):
         if pattern in ('stops', 'restarts'):
@@ -176,15 +179,16 @@ def test_stale_and_lost_input_zero_the_command_in_time_and_resume(ros, campaign,
         for gap, publish in zip(gaps, feed):
             publish()
             last = time.monotonic()
-            probe.spin(gap)
+            probe.spin(gap)                         # the stimulus: no state for the gap
             deadline = last + TIMEOUT_S + PERIOD_S + MARGIN_S
             late = probe.commands_between(deadline, last + gap)
             assert late and all(np.all(c == 0.0) for c in late), pattern
             moving = [t for t, c in probe.commands if last <= t and np.abs(c).max() > 0]
             latest_zero.append((max(moving) - last) if moving else 0.0)
         assert 'stale_input' in probe.faults()
-        probe.spin(0.6, probe.publish)
-        assert node.loop.mode == 'tracking', pattern
+        fresh = time.monotonic()
+        probe.spin_until(lambda: node.loop.mode == 'tracking' and probe.moving_since(fresh),
+                         10.0, f'tracking again after the input {pattern}', probe.publish)
     campaign(f'joint states {pattern}', 3,
              f'zero within timeout ({TIMEOUT_S} s) + one period; resume',
              f'last non-zero command {max(latest_zero) * 1e3:.0f} ms after the last state; '
@@ -194,92 +198,84 @@ def test_stale_and_lost_input_zero_the_command_in_time_and_resume(ros, campaign,
 def test_watchdog_zeroes_the_command_on_stale_input_and_resumes(ros):
     make, probe, *_ = ros
     node = make(controller='closed_form', joint_state_timeout=0.1)
-    probe.spin(0.6, probe.publish)
-    assert node.loop.mode == 'tracking'
+    probe.spin_until(lambda: node.loop.mode == 'tracking' and probe.moving_since(0), 10.0,
+                     'tracking', probe.publish)
     silence = time.monotonic()
-    probe.spin(0.4)                                   # the publisher stops
+    probe.spin(0.4)                                   # the stimulus: the publisher stops
     late = [c for t, c in probe.commands if t > silence + 0.1 + 0.02]
     assert late and all(np.all(c == 0) for c in late)
     assert 'stale_input' in probe.faults()
-    probe.spin(0.5, probe.publish)                    # fresh states return
+    probe.spin_until(lambda: probe.moving_since(silence + 0.45), 10.0,    # fresh states
+                     'a non-zero command once fresh states return', probe.publish)
     assert node.loop.mode == 'tracking'
-    assert any(np.abs(c).max() > 0 for t, c in probe.commands if t > silence + 0.45)
 
 
 # --- parameters ---------------------------------------------------------------------------
 
-def test_bad_parameter_at_run_time_is_refused_and_the_old_value_kept(ros):
+BAD_PARAMETERS = [
+    # (how it is set, name, value, what the reason must say). 'run time': set_parameters on
+    # the running node; 'service': its ~/set_parameters over DDS; 'start-up': the node built
+    # in this process with it; 'command line': the node's own process with -p name:=value
+    ('run time', 'alpha', 1.5, 'alpha'),
+    ('run time', 'alpha', -0.1, 'alpha'),
+    ('run time', 'kp', 0.0, 'kp must be > 0'),
+    ('run time', 'kp', -2.0, 'kp'),
+    ('run time', 'kp', -5.0, 'kp'),
+    ('run time', 'delta', 0.0, 'delta must be > 0'),
+    ('run time', 'controller', 'pid', 'controller must be one of'),
+    ('run time', 'controller', 'sqp', 'controller sqp is an offline reference only'),
+    ('run time', 'rate_hz', 0.0, 'read at start-up'),
+    ('run time', 'rate_hz', 50.0, 'rate_hz is read at start-up'),
+    ('service', 'alpha', 2.0, 'alpha'),
+    ('start-up', 'alpha', 1.5, 'alpha'),
+    ('start-up', 'controller', 'pid', 'controller must be one of'),
+    ('start-up', 'constraint_normals', [0.0, 0.0, 0.0], 'zero length'),
+    ('start-up', 'kp', 0.0, 'kp must be > 0'),
+    ('command line', 'alpha', '1.5', 'alpha'),
+    ('command line', 'kp', '-1.0', 'kp'),
+    ('command line', 'rate_hz', '0.0', 'rate_hz'),
+    ('command line', 'controller', 'pid', 'controller must be one of'),
+    ('command line', 'constraint_normals', '[0.0,0.0,0.0]', 'zero length'),
+]
+
+
+@pytest.mark.parametrize('how, name, value, reason', BAD_PARAMETERS,
+                         ids=[f'{how}: {name}={value}' for how, name, value, _ in BAD_PARAMETERS])
+def test_a_bad_parameter_is_refused_with_the_reason_and_changes_nothing(
+        ros, campaign, how, name, value, reason):
     make, probe, *_ = ros
+    if how == 'command line':                   # exit 2 and one line, never a traceback
+        node_refuses('controller_node', ['-p', f'{name}:={value}'], reason)
+        return
+    if how == 'start-up':
+        with pytest.raises(StartupError, match=re.escape(reason)):
+            make(**{name: value})
+        return
     node = make()
-    for name, value in (('alpha', 1.5), ('kp', -2.0), ('controller', 'pid'),
-                        ('controller', 'sqp'), ('rate_hz', 50.0), ('delta', 0.0)):
+    before = node.get_parameter(name).value, node.loop.config.values[name]
+    if how == 'run time':
         result = node.set_parameters([Parameter(name, value=value)])[0]
-        assert not result.successful, (name, value)
-        assert result.reason
-    assert node.get_parameter('alpha').value == 0.5
-    assert node.loop.config.alpha == 0.5
-    assert node.set_parameters([Parameter('alpha', value=0.9)])[0].successful
-    assert node.loop.config.alpha == 0.9 and node.loop._controller.gains.alpha == 0.9
-    assert node.set_parameters([Parameter('controller', value='closed_form')])[0].successful
-    assert node.loop.controller_name == 'closed_form'
-
-
-@pytest.mark.parametrize('name, value, reason', [
-    ('alpha', 1.5, 'alpha'), ('alpha', -0.1, 'alpha'), ('kp', 0.0, 'kp must be > 0'),
-    ('kp', -5.0, 'kp'), ('delta', 0.0, 'delta must be > 0'),
-    ('controller', 'pid', 'controller must be one of'), ('rate_hz', 0.0, 'read at start-up'),
-])
-def test_bad_parameters_at_run_time_are_refused(ros, campaign, name, value, reason):
-    make, *_ = ros
-    node = make()
-    before = node.loop.config.values[name]
-    result = node.set_parameters([rclpy.parameter.Parameter(name, value=value)])[0]
-    assert not result.successful and reason in result.reason
-    assert node.loop.config.values[name] == before
-    campaign(f'parameter at run time: {name} = {value!r}', 1, 'refused with the reason, old '
+    else:
+        client = probe.node.create_client(SetParameters, '/controller_node/set_parameters')
+        assert client.wait_for_service(timeout_sec=10.0), 'no /controller_node/set_parameters'
+        future = client.call_async(SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg()]))
+        probe.spin_until(future.done, 10.0, 'the answer of /controller_node/set_parameters')
+        result = future.result().results[0]
+    assert not result.successful and reason in result.reason, result.reason
+    assert (node.get_parameter(name).value, node.loop.config.values[name]) == before
+    campaign(f'parameter at {how}: {name} = {value!r}', 1, 'refused with the reason, old '
              'value kept', f'refused: "{result.reason}"')
 
 
-def test_parameter_change_over_the_ros_service(ros):
-    make, probe, context, executor = ros
-    make()
-    client = probe.node.create_client(SetParameters, '/controller_node/set_parameters')
-    assert client.wait_for_service(timeout_sec=5.0)
-    future = client.call_async(SetParameters.Request(
-        parameters=[Parameter('alpha', value=2.0).to_parameter_msg()]))
-    executor.spin_until_future_complete(future, timeout_sec=5.0)
-    assert not future.result().results[0].successful
-    assert 'alpha' in future.result().results[0].reason
-
-
-@pytest.mark.parametrize('overrides, message', [
-    ({'alpha': 1.5}, 'alpha'),
-    ({'controller': 'pid'}, 'controller must be one of'),
-    ({'constraint_normals': [0.0, 0.0, 0.0]}, 'zero length'),
-    ({'kp': 0.0}, 'kp must be > 0'),
-])
-def test_bad_parameter_at_start_up_refuses_to_start(ros, overrides, message):
+def test_a_good_parameter_at_run_time_reaches_the_loop_and_the_controller(ros):
     make, *_ = ros
-    with pytest.raises(StartupError, match=message):
-        make(**overrides)
-
-
-@pytest.mark.parametrize('argument, message', [
-    ('alpha:=1.5', 'alpha'), ('kp:=-1.0', 'kp'), ('rate_hz:=0.0', 'rate_hz'),
-    ('controller:=pid', 'controller must be one of'),
-    ('constraint_normals:=[0.0,0.0,0.0]', 'zero length'),
-])
-def test_bad_parameters_at_start_up_stop_the_node_with_a_message(campaign, argument, message):
-    result = subprocess.run(
-        [sys.executable, '-m', 'baxter_constrained_ctrl.nodes.controller_node', '--ros-args',
-         '-p', argument], capture_output=True, text=True, timeout=60,
-        env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
-    assert result.returncode == 2
-    assert 'refusing to start' in result.stderr and message in result.stderr
-    assert 'Traceback' not in result.stderr
-    line = next(x for x in result.stderr.splitlines() if 'refusing' in x)
-    campaign(f'parameter at start-up: {argument}', 1, 'node exits with a clear message',
-             f'exit 2: "{line.strip()[:90]}"')
+    node = make()
+    assert node.set_parameters([Parameter('alpha', value=0.9)])[0].successful
+    assert node.get_parameter('alpha').value == 0.9
+    assert node.loop.config.alpha == 0.9 and node.loop._controller.gains.alpha == 0.9
+    assert node.set_parameters([Parameter('controller', value='closed_form')])[0].successful
+    assert node.loop.controller_name == 'closed_form'
 
 
 @pytest.mark.parametrize('args, message', [
@@ -299,22 +295,21 @@ def test_controller_node_refuses_a_waypoints_file_of_random_bytes(tmp_path):
     path = tmp_path / 'random.csv'
     path.write_bytes(bytes(range(256)) * 4)
     node_refuses('controller_node', ['-p', 'trajectory:=waypoints', '-p',
-                                f'waypoints_file:={path}'], 'not a text file of waypoints',
-            tmp_path)
+                                     f'waypoints_file:={path}'], 'not a text file of waypoints',
+                 tmp_path)
 
 
 def test_controller_node_refuses_invalid_yaml(tmp_path):
     path = tmp_path / 'bad.yaml'
     path.write_text('controller_node: [\n')
     node_refuses('controller_node', ['--params-file', str(path)], "Couldn't parse params file",
-            tmp_path)
+                 tmp_path)
 
 
 def test_constraint_anchor_changes_only_between_runs(ros):
     make, probe, context, executor = ros
     node = make(controller='closed_form')
-    probe.spin(0.5, probe.publish)
-    assert node.loop.mode == 'tracking'
+    probe.spin_until(lambda: node.loop.mode == 'tracking', 10.0, 'tracking', probe.publish)
     refused = node.set_parameters([Parameter('constraint_anchor', value='body')])[0]
     assert not refused.successful and 'changes only between runs' in refused.reason
     assert node.loop.config.constraint_anchor == 'world'
@@ -329,21 +324,26 @@ def test_constraint_anchor_changes_only_between_runs(ros):
 def test_start_and_stop_services(ros):
     make, probe, context, executor = ros
     node = make(autostart=False)
-    probe.spin(0.3, probe.publish)
+    probe.spin(0.3, probe.publish)                 # observed for 0.3 s: idle, nothing moves
     assert node.loop.mode == 'idle'
     assert all(np.all(c == 0) for _, c in probe.commands)
     start = probe.node.create_client(Trigger, '/controller_node/start')
     stop = probe.node.create_client(Trigger, '/controller_node/stop')
-    assert start.wait_for_service(timeout_sec=5.0) and stop.wait_for_service(timeout_sec=5.0)
+    assert start.wait_for_service(timeout_sec=10.0) and stop.wait_for_service(timeout_sec=10.0)
     future = start.call_async(Trigger.Request())
-    probe.spin(0.5, probe.publish)
-    assert future.result().success and node.loop.mode == 'tracking'
-    assert any(np.abs(c).max() > 0 for _, c in probe.commands)
+    probe.spin_until(future.done, 10.0, 'the answer of ~/start', probe.publish)
+    assert future.result().success
+    probe.spin_until(lambda: node.loop.mode == 'tracking' and probe.moving_since(0), 10.0,
+                     'tracking after ~/start', probe.publish)
     future = stop.call_async(Trigger.Request())
-    probe.spin(0.2, probe.publish)
+    probe.spin_until(future.done, 10.0, 'the answer of ~/stop', probe.publish)
     assert future.result().success and node.loop.mode == 'idle'
+    # a zero command after the stop: every command published before it has arrived too
     count = len(probe.commands)
-    probe.spin(0.3, probe.publish)
+    probe.spin_until(lambda: len(probe.commands) > count and not np.any(probe.commands[-1][1]),
+                     10.0, 'a zero command after ~/stop', probe.publish)
+    count = len(probe.commands)
+    probe.spin(0.3, probe.publish)                 # observed for 0.3 s: it stays zero
     assert all(np.all(c == 0) for _, c in probe.commands[count:])
 
 
@@ -351,13 +351,19 @@ def test_two_controllers_on_one_arm_both_halt_and_name_the_nodes(ros):
     make, probe, *_ = ros
     first = make(controller='closed_form')
     second = make(controller='closed_form', alpha=0.1)     # the same node name, as by hand
-    probe.spin(2.0, probe.publish)
+
+    def named():
+        return [s.message for s in probe.diagnostics if 'other_commander' in s.message]
+    halted = probe.spin_until(
+        lambda: first.loop.mode == second.loop.mode == 'idle' and named(), 10.0,
+        'both controllers halted on other_commander', probe.publish)
+    probe.spin(0.5, probe.publish)                 # observed for 0.5 s: they stay halted
     for node in (first, second):
         assert node.loop.mode == 'idle'
     assert 'other_commander' in probe.faults()
-    status = [s.message for s in probe.diagnostics if 'other_commander' in s.message][-1]
+    status = named()[-1]
     assert '/controller_node, /controller_node' in status and 'one controller per arm' in status
-    late = [c for t, c in probe.commands if t > time.monotonic() - 0.5]
+    late = [c for t, c in probe.commands if t > halted + MARGIN_S]
     assert late and all(np.all(c == 0) for c in late)
 
 
@@ -381,8 +387,10 @@ def test_the_production_housekeeping_halts_beside_another_commander(ros):
         tasks(quiet_s)
     try:
         make(controller='closed_form')                   # a second one on the same topic
+        # until the graph check ran twice, for 1.5 s at most
         spin_periodic(executor, node.period_s, on_period,
-                      lambda: len(periods) < 1.5 / node.period_s, between=between)
+                      lambda: tasks.runs[1] < 2 and len(periods) < 1.5 / node.period_s,
+                      between=between)
     finally:
         executor.remove_node(node)
         node.destroy_node()
@@ -395,9 +403,10 @@ def test_the_production_housekeeping_halts_beside_another_commander(ros):
 
 def test_the_production_period_loop_runs_or_counts_every_period(ros):
     _, probe, context, executor = ros
-    # the node as main() builds it: no rclpy timer, the periods from spin_periodic
+    # the node as main() builds it: no rclpy timer, the periods from spin_periodic (at
+    # 200 Hz: 300 periods in 1.5 s)
     node = ControllerNode(own_timer=False, context=context, parameter_overrides=[
-        Parameter('controller', value='closed_form')])
+        Parameter('controller', value='closed_form'), Parameter('rate_hz', value=200.0)])
     executor.add_node(node)
     periods = []
 
@@ -411,9 +420,8 @@ def test_the_production_period_loop_runs_or_counts_every_period(ros):
         overruns = spin_periodic(executor, node.period_s, on_period,
                                  lambda: len(periods) < 300,
                                  between=lambda quiet_s: probe.publish())
-        end = time.monotonic() + 5.0
-        while len(probe.commands) < len(periods) and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)         # the last commands, on their way
+        probe.spin_until(lambda: len(probe.commands) >= len(periods), 5.0,
+                         'a command of every period that ran')    # the last, on their way
     finally:
         executor.remove_node(node)
         node.destroy_node()
@@ -433,37 +441,25 @@ def test_the_production_period_loop_runs_or_counts_every_period(ros):
 
 # --- shutdown -----------------------------------------------------------------------------
 
-def test_zero_command_on_shutdown(ros):
-    make, probe, *_ = ros
-    node = make(controller='closed_form')
-    probe.spin(0.5, probe.publish)
-    node.destroy_timer(node.timer)                    # the periods end, as main()'s spin
-    probe.spin(0.1, probe.publish)                    # (fresh states: no watchdog zeros)
-    count = len(probe.commands)
-    assert np.abs(probe.commands[-1][1]).max() > 0
-    node.publish_final()                              # what main() runs before it exits
-    probe.spin(0.1)
-    assert len(probe.commands) == count + 1
-    np.testing.assert_array_equal(probe.commands[-1][1], 0.0)
-
 
 def test_sigterm_makes_the_controller_send_a_zero_command_and_exit(ros):
+    # the node's own process, as a launch file starts it; fresh joint states all along, so
+    # no zero comes from the watchdog: the periods end and main() sends one zero command
     _, probe, context, executor = ros
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     node = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl.nodes.'
                              'controller_node', '--ros-args', '-p', 'controller:=closed_form'],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline and not any(
-                np.abs(c).max() > 0 for _, c in probe.commands[-5:]):
-            probe.spin(0.1, probe.publish)
-        assert any(np.abs(c).max() > 0 for _, c in probe.commands), 'it never moved the arm'
+        probe.spin_until(lambda: probe.moving_since(0), 60.0, 'the node moving the arm',
+                         probe.publish)
         node.send_signal(signal.SIGTERM)
-        deadline = time.monotonic() + 30.0
-        while node.poll() is None and time.monotonic() < deadline:
-            probe.spin(0.05, probe.publish)
-        probe.spin(0.5)                                  # what it sent last, delivered
+        signalled = time.monotonic()
+        probe.spin_until(lambda: node.poll() is not None, 30.0, 'the node to exit on SIGTERM',
+                         probe.publish)
+        # its last command was acknowledged before it exited: here once spun in
+        probe.spin_until(lambda: probe.commands[-1][0] > signalled
+                         and not np.any(probe.commands[-1][1]), 5.0, 'its zero command')
     finally:
         if node.poll() is None:
             node.kill()
@@ -478,9 +474,14 @@ def test_sigterm_makes_the_controller_send_a_zero_command_and_exit(ros):
 
 # --- against mock_baxter killed and restarted ---------------------------------------------
 
+def first_motion_s(commands, since=0.0):
+    """Return when the first non-zero command at or after ``since`` arrived (None: none)."""
+    return next((t for t, c in commands if t >= since and np.abs(c).max() > 0), None)
+
+
 def first_half_second(commands):
     """Largest joint speed of each command in the first 0.5 s of motion."""
-    start = next(t for t, c in commands if np.abs(c).max() > 0)
+    start = first_motion_s(commands)
     return [np.abs(c).max() for t, c in commands if start <= t <= start + 0.5]
 
 
@@ -490,30 +491,34 @@ def test_mock_killed_and_restarted_the_controller_resumes_without_a_jump(ros, ca
     # the start and the first period, and two starts cannot be compared to 1e-6
     node = make(controller='qp', joint_state_timeout=TIMEOUT_S, self_motion_ramp=0.0)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+
+    def half_a_second_of_motion(since=0.0):
+        start = first_motion_s(probe.commands, since)
+        return start is not None and time.monotonic() > start + 0.5 + MARGIN_S
     mock = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl.nodes.mock_baxter'],
                             env=env)
     try:
-        probe.spin(8.0)
+        probe.spin_until(half_a_second_of_motion, 60.0, '0.5 s of tracking the mock')
         assert node.loop.mode == 'tracking'
         first_run = first_half_second(probe.commands)
         mock.send_signal(signal.SIGKILL)
         mock.wait()
         killed = time.monotonic()
-        probe.spin(0.5)
-        assert 'stale_input' in probe.faults()
+        probe.spin_until(lambda: 'stale_input' in probe.faults() and len(probe.commands_between(
+            killed + TIMEOUT_S + PERIOD_S + MARGIN_S, time.monotonic())) >= 10, 10.0,
+            'stale_input and 10 commands after the kill')
         assert all(np.all(c == 0) for c in probe.commands_between(
             killed + TIMEOUT_S + PERIOD_S + MARGIN_S, time.monotonic()))
         mock = subprocess.Popen([sys.executable, '-m',
                                  'baxter_constrained_ctrl.nodes.mock_baxter'], env=env)
         restarted = time.monotonic()
-        deadline = restarted + 10.0
-        while node.loop.mode != 'tracking' and time.monotonic() < deadline:
-            probe.spin(0.005)
-        assert node.loop.mode == 'tracking'
+        probe.spin_until(lambda: node.loop.mode == 'tracking', 60.0,
+                         'tracking the restarted mock', rate_hz=200.0)
         # the start that resumed: read now, since a later stall on a loaded machine may
         # (rightly) re-anchor at wherever the arm has moved to by then
         resumed_from = node.loop._trajectory.sample(0).position_m
-        probe.spin(1.0)
+        probe.spin_until(lambda: half_a_second_of_motion(restarted), 10.0,
+                         '0.5 s of tracking the restarted mock')
         np.testing.assert_allclose(resumed_from,
                                    build_constrained_arm(node.loop.config)
                                    .evaluate(THETA0).tool_position_m, atol=1e-3)
