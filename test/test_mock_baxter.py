@@ -21,7 +21,7 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from ros_probe import ARM
+from ros_probe import ARM, spin_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -45,8 +45,13 @@ def test_mock_integrates_commands_and_stops_after_the_timeout(ros):
     pub = probe.node.create_publisher(Float64MultiArray,
                                       '/right_arm_velocity_controller/commands', 10)
     command = [0.1, 0, 0, 0, 0, 0, 5.0]               # w2 over its 4 rad/s limit
-    probe.spin(0.5, lambda: pub.publish(Float64MultiArray(data=command)))
-    probe.spin(0.5)                                   # no more commands
+    probe.spin(0.5, lambda: pub.publish(Float64MultiArray(data=command)))   # the stimulus
+
+    def holding():                                    # then no more commands
+        v = dict(zip(states[-1].name, states[-1].velocity))
+        return mock.arm.timeouts and v['right_s0'] == 0.0 and mock.arm.clock_s > \
+            received[-1] + 0.2
+    probe.spin_until(holding, 5.0, 'the mock holding after its command timeout')
     mock.destroy_node()
     assert set(states[-1].name) == set(BAXTER_JOINTS)
     assert len(received) > 10 and mock.arm.clock_s > received[-1] + 0.2
@@ -74,6 +79,7 @@ def test_dynamic_mock_publishes_every_joint_with_velocity_and_effort(ros):
                                       '/right_arm_velocity_controller/commands', 10)
     command = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     command[3] = 0.2                                  # e1
+    # the stimulus: 0.6 s of the command, for the servo to settle
     probe.spin(0.6, lambda: pub.publish(Float64MultiArray(data=command)))
     mock.destroy_node()
     assert len(states) >= 30                          # its own 100 Hz clock
@@ -97,7 +103,7 @@ def test_the_mock_executes_joint_state_commands(ros):
     publisher = probe.node.create_publisher(JointState, JOINT_STATE_COMMANDS, 10)
     names = list(reversed(ARM))                          # any order, by name
     velocity = {'right_s0': 0.1, 'right_w2': -0.2}
-    try:
+    try:                                                 # the stimulus: 0.3 s of commands
         probe.spin(0.3, lambda: publisher.publish(JointState(
             name=names, velocity=[velocity.get(n, 0.0) for n in names])))
     finally:
@@ -123,11 +129,17 @@ def run_mock(ros, seconds, **parameters):
         lambda m: received.append((probe.node.get_clock().now().nanoseconds, m)), 1000)
     executor.add_node(mock)
     try:
-        probe.spin(seconds)
+        probe.spin(seconds)                             # the sampling window
     finally:
         executor.remove_node(mock)
         mock.destroy_node()
-    probe.spin(0.2)                                     # what is still on its way
+    seen = [-1, time.monotonic()]
+
+    def quiet():                                        # nothing new for 50 ms: what was
+        if len(received) != seen[0]:                    # still on its way has arrived
+            seen[:] = [len(received), time.monotonic()]
+        return time.monotonic() - seen[1] > 0.05
+    probe.spin_until(quiet, 5.0, 'the states still on their way')
     return len(ticks), received
 
 
@@ -211,15 +223,13 @@ def test_controller_killed_the_mock_stops_the_arm_within_0_2_s(campaign):
         def moving(msg):
             v = dict(zip(msg.name, msg.velocity))
             return any(abs(v[j]) > 0 for j in ARM)
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and not (states and moving(states[-1][1])):
-            executor.spin_once(timeout_sec=0.01)
-        assert states and moving(states[-1][1]), 'the arm never moved'
+        spin_until(executor, lambda: states and moving(states[-1][1]), 60.0,
+                   'the arm moving (mock and controller started)')
         processes[1].send_signal(signal.SIGKILL)
         killed = time.monotonic()
-        end = killed + 1.0
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
+        # observed for 0.5 s at least, until a state of the arm at rest
+        spin_until(executor, lambda: time.monotonic() > killed + 0.5
+                   and not moving(states[-1][1]), 5.0, 'the arm at rest after the kill')
         still = [t - killed for t, m in states if t > killed and moving(m)]
         stopped_after = max(still, default=0.0)
         assert stopped_after <= 0.2 + 0.02 + MARGIN_S
