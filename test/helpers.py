@@ -63,19 +63,22 @@ def default_config(**overrides):
     return load_config(None, overrides)
 
 
-def wait_until(predicate: Callable[[], object], timeout: float, what: str = 'the condition',
+def wait_until(predicate: Callable[[], object], timeout: float,
+               what: str | Callable[[], str] = 'the condition',
                step: Callable[[], None] | None = None, poll_s: float = 0.05) -> float:
     """
     Call ``step()`` (default: sleep ``poll_s`` [s]) until ``predicate()`` is true.
 
-    Returns the monotonic time [s] at which it was; fails the test, naming ``what``, once
-    ``timeout`` [s] have passed without it. The tests wait on what they need this way,
-    never for a fixed time.
+    Returns the monotonic time [s] at which it was; fails the test, naming ``what`` (a
+    text, or a function giving one when it fails: a log's last lines), once ``timeout``
+    [s] have passed without it. The tests wait on what they need this way, never for a
+    fixed time.
     """
     end = time.monotonic() + timeout
     while not predicate():
         if time.monotonic() > end:
-            raise AssertionError(f'waited {timeout:g} s for {what}, in vain')
+            raise AssertionError(f'waited {timeout:g} s for '
+                                 f'{what() if callable(what) else what}, in vain')
         if step is None:
             time.sleep(poll_s)
         else:

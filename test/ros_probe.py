@@ -34,8 +34,8 @@ def spinner(executor, publish=None, rate_hz: float = 100.0, spin_s: float = 0.00
     return step
 
 
-def spin_until(executor, predicate, timeout: float, what: str = 'the condition',
-               publish=None, rate_hz: float = 100.0) -> float:
+def spin_until(executor, predicate, timeout: float, what='the condition', publish=None,
+               rate_hz: float = 100.0) -> float:
     """
     Spin ``executor`` until ``predicate()`` is true; fail, naming ``what``, after ``timeout``.
 

@@ -1,11 +1,13 @@
 """
 ``baxter_ctrl demo``: mock_baxter and controller_node as separate processes over DDS, recorded.
 
-10 s of the paper trajectory, recorded into a rosbag2 MCAP bag, then checked from the bag:
-the tracking error, the constraint velocity recomputed from the recorded joint states,
-the limits, and the last command being zero after the controller is stopped. Demos that
-are interfered with (the mock frozen, the demo interrupted or killed) run on their own;
-the demo's nodes must never outlive it, and what it recorded must stay readable.
+One demo, run as a user runs it on Baxter's own interface (``--command-type
+baxter_joint_command``): 10 s of the paper trajectory recorded into a rosbag2 MCAP bag,
+then checked from the bag (the tracking error, the constraint velocity recomputed from
+the recorded joint states, the limits, the last command being zero after the controller
+is stopped) and from what the command printed. Demos that are interfered with (the mock
+frozen, the demo interrupted or killed) run on their own, with the default command
+type; the demo's nodes must never outlive it, and what it recorded must stay readable.
 """
 
 import os
@@ -16,29 +18,42 @@ import sys
 import threading
 import time
 
+from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
 from baxter_constrained_ctrl.bagtools.replay import replay_bag
 from baxter_constrained_ctrl.errors import BagError
-from baxter_constrained_ctrl.nodes.demo import run_demo
-from helpers import record_row
+from baxter_constrained_ctrl.nodes.demo import _parameter_file, run_demo
+from baxter_constrained_ctrl.resources import config_path
+from helpers import record_row, wait_until
 from mcap.reader import make_reader
 import numpy as np
 import pytest
+import yaml
 
 COMMANDS = '/robot/limb/right/joint_command'
+DEMO = [sys.executable, '-m', 'baxter_constrained_ctrl', 'demo']
 
 
 @pytest.fixture(scope='module')
 def demo_run(tmp_path_factory):
-    bag = tmp_path_factory.mktemp('e2e') / 'bag'
-    # qp_time_limit 0: the live QP's wall-clock budget would turn a preemption of this
-    # loaded machine into a fallback, and this run checks the QP itself (the budget has
-    # its own test in test_qp.py)
-    return run_demo(None, 10.0, str(bag), {'qp_time_limit': 0.0}, log=lambda *_: None), bag
+    """
+    Run ``baxter_ctrl demo`` for 10 s on Baxter's JointCommand; return (process, analysis, bag).
+
+    qp_time_limit 0: the live QP's wall-clock budget would turn a preemption of this
+    loaded machine into a fallback, and this run checks the QP itself (the budget has its
+    own test in test_qp.py). The analysis is None if the demo left no closed bag.
+    """
+    bag = tmp_path_factory.mktemp('demo') / 'bag'
+    done = subprocess.run([*DEMO, '--command-type', 'baxter_joint_command', '--duration', '10',
+                           '--set', 'qp_time_limit=0', '--bag', str(bag)],
+                          capture_output=True, text=True, timeout=180, env=dict(os.environ))
+    result = analyze_bag(bag) if (bag / 'metadata.yaml').is_file() else None
+    return done, result, bag
 
 
 def test_tracks_the_paper_trajectory_over_dds(demo_run):
-    result, _ = demo_run
+    done, result, _ = demo_run
+    assert done.returncode == 0, done.stderr[-3000:]
     assert result['duration_s'] >= 9.5
     assert result['max_abs_error_mm'] <= 5.0
     # recomputed from the recorded joint states: the world anchor (the default) holds C
@@ -57,7 +72,8 @@ def test_tracks_the_paper_trajectory_over_dds(demo_run):
 
 
 def test_the_bag_is_readable_by_mcap_and_ends_with_a_zero_command(demo_run):
-    _, bag = demo_run
+    done, _, bag = demo_run
+    assert done.returncode == 0, done.stderr[-3000:]
     files = list(bag.glob('*.mcap'))
     assert len(files) == 1
     with open(files[0], 'rb') as f:
@@ -67,35 +83,38 @@ def test_the_bag_is_readable_by_mcap_and_ends_with_a_zero_command(demo_run):
         assert '/robot/joint_states' in topics and '/diagnostics' in topics
         assert summary.statistics.message_count > 1000
         assert {s.encoding for s in summary.schemas.values()} == {'ros2msg'}
-    commands = [m.msg for m in read_bag(bag, ['/right_arm_velocity_controller/commands'])]
-    assert np.abs(commands[len(commands) // 2].data).max() > 0
-    np.testing.assert_array_equal(commands[-1].data, 0.0)
+    commands = [m.msg for m in read_bag(bag, [COMMANDS])]
+    assert np.abs(commands[len(commands) // 2].command).max() > 0
+    np.testing.assert_array_equal(commands[-1].command, 0.0)
 
 
-def test_the_demo_runs_with_joint_state_commands(tmp_path):
-    # issue 17 item 6: it waited 33 s and named the wrong cause; the mock now takes the
-    # controller's command type from the demo
-    # (qp_time_limit 0: the live QP's wall-clock budget would turn a preemption of this
-    # loaded machine into a fallback; that budget is tested in test_qp.py)
-    done = subprocess.run([sys.executable, '-m', 'baxter_constrained_ctrl', 'demo',
-                           '--duration', '3', '--set', 'command_type=joint_state', '--set',
-                           'qp_time_limit=0', '--bag', str(tmp_path / 'bag')],
-                          capture_output=True, text=True, timeout=120, env=dict(os.environ))
+def test_the_demo_runs_with_a_command_type_other_than_the_default(demo_run):
+    # it once waited 33 s and named the wrong cause: the mock now takes the controller's
+    # command type from the demo, and the demo prints the analysis of its bag
+    done, result, _ = demo_run
     assert done.returncode == 0, done.stderr[-2000:]
     summary = [line for line in done.stdout.splitlines() if not line.startswith('[')]
-    assert any(line.startswith('run of 3.0 s') for line in summary), summary
+    assert any(line.startswith(f"run of {result['duration_s']:.1f} s") for line in summary), \
+        summary
     assert any('QP fallbacks 0' in line for line in summary), summary
-    record_row('`baxter_ctrl demo --duration 3 --set command_type=joint_state`', 1,
-               'runs, recorded, analysed', 'exit 0, "run of 3.0 s", commands as JointState')
+    record_row('`baxter_ctrl demo --duration 10 --command-type baxter_joint_command`', 1,
+               'runs, recorded, analysed', 'exit 0, "run of 10.0 s", commands as JointCommand')
 
 
-def test_the_demo_runs_with_joint_commands(tmp_path):
-    bag = tmp_path / 'bag'
-    result = subprocess.run(
-        [sys.executable, '-m', 'baxter_constrained_ctrl', 'demo', '--command-type',
-         'baxter_joint_command', '--duration', '2', '--bag', str(bag)],
-        capture_output=True, text=True, timeout=60)
-    assert result.returncode == 0, result.stderr[-3000:]
+@pytest.mark.parametrize('command_type', ['float64_array', 'joint_state',
+                                          'baxter_joint_command'])
+def test_the_mock_is_given_the_controllers_command_interface(command_type):
+    text, config = _parameter_file(config_path('controller'), 3.0,
+                                   {'command_type': command_type})
+    mock = yaml.safe_load(text)['mock_baxter']['ros__parameters']
+    assert config.command_type == command_type
+    assert mock['command_type'] == command_type
+    assert mock['command_topic'] == config.resolved_command_topic
+
+
+def test_the_demo_runs_with_joint_commands(demo_run):
+    done, _, bag = demo_run
+    assert done.returncode == 0, done.stderr[-3000:]
     commands = [m.msg for m in read_bag(bag, [COMMANDS])]
     assert all(m.mode == 2 for m in commands) and any(np.any(m.command) for m in commands)
     assert not np.any(commands[-1].command)
@@ -112,7 +131,7 @@ def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
 
     def freeze():
         os.kill(pids[0], signal.SIGSTOP)
-        time.sleep(0.4)
+        time.sleep(0.4)                                  # the stimulus: frozen for 0.4 s
         os.kill(pids[0], signal.SIGCONT)
 
     def log(text):
@@ -137,23 +156,21 @@ def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
 
 def test_an_interrupted_demo_leaves_a_readable_bag(tmp_path):
     bag = tmp_path / 'interrupted'
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    demo = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl', 'demo',
-                             '--duration', '30', '--bag', str(bag)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    deadline = time.monotonic() + 60
-    output = ''
-    for line in demo.stdout:
-        output += line
-        if 'tracking started' in line or time.monotonic() > deadline:
-            break
-    time.sleep(3.0)
+    log = tmp_path / 'demo.log'                 # a file: a pipe nobody reads would fill
+    with open(log, 'w') as out:
+        demo = subprocess.Popen([*DEMO, '--duration', '30', '--bag', str(bag)],
+                                stdout=out, stderr=subprocess.STDOUT, text=True,
+                                env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
+    # interrupted while tracking, once 1.5 s of joint states are in closed chunks
+    wait_until(lambda: 'tracking started' in log.read_text()
+               and recorded_span_s(bag) >= 1.5, 90.0, lambda: 'tracking and 1.5 s of joint '
+               f'states recorded; the demo said:\n{log.read_text()[-2000:]}', poll_s=0.1)
     # both nodes run with the bag's parameters.yaml on their command lines
     assert sorted(nodes_started_with(bag / 'parameters.yaml')) == [
-        'controller_node', 'mock_baxter'], output
+        'controller_node', 'mock_baxter'], log.read_text()
     demo.send_signal(signal.SIGTERM)
-    rest, _ = demo.communicate(timeout=60)
-    output += rest
+    demo.wait(timeout=60)
+    output = log.read_text()
     assert demo.returncode == 130, output
     assert 'Traceback' not in output
     assert (bag / 'metadata.yaml').is_file()
@@ -209,31 +226,31 @@ def test_the_demo_s_nodes_die_with_it_even_by_sigkill(tmp_path):
     # the output goes to a file: a pipe nobody reads any more would fill and block the nodes
     log = tmp_path / 'demo.log'
     with open(log, 'w') as out:
-        demo = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl', 'demo',
-                                 '--duration', '20', '--bag', str(tmp_path / 'bag')],
+        demo = subprocess.Popen([*DEMO, '--duration', '20', '--bag', str(tmp_path / 'bag')],
                                 stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ))
     pids = []
-    deadline = time.monotonic() + 90
-    while not pids:
-        assert time.monotonic() < deadline, log.read_text()[-2000:]
-        time.sleep(0.1)
+
+    def started():
         for line in log.read_text().splitlines():
             if 'started (pids' in line:
-                pids = [int(p) for p in line.split('(pids ')[1].split(')')[0].split(', ')]
+                pids[:] = [int(p) for p in line.split('(pids ')[1].split(')')[0].split(', ')]
+        return pids
+    wait_until(started, 90.0, lambda: 'the demo starting its nodes; it said:\n'
+               + log.read_text()[-2000:], poll_s=0.1)
     assert len(pids) == 2
-    # kill it once 2 s of joint states are in closed chunks (issue 17 item 14)
-    deadline = time.monotonic() + 90
-    while recorded_span_s(tmp_path / 'bag') < 2.0:
-        assert time.monotonic() < deadline, 'the demo recorded nothing in 90 s'
-        time.sleep(0.5)
+    # kill it once 2 s of joint states are in closed chunks
+    wait_until(lambda: recorded_span_s(tmp_path / 'bag') >= 2.0, 90.0,
+               lambda: '2 s of joint states recorded; the demo said:\n'
+               + log.read_text()[-2000:], poll_s=0.2)
     demo.send_signal(signal.SIGKILL)
     demo.wait()
-    deadline = time.monotonic() + 15
-    while time.monotonic() < deadline and any(running(p) for p in pids):
-        time.sleep(0.1)
-    alive = {p: command_line(p) for p in pids if running(p)}
-    for p in alive:
-        os.kill(p, signal.SIGKILL)
+    try:
+        wait_until(lambda: not any(running(p) for p in pids), 15.0,
+                   'both nodes exiting after the demo was killed', poll_s=0.1)
+    finally:
+        alive = {p: command_line(p) for p in pids if running(p)}
+        for p in alive:
+            os.kill(p, signal.SIGKILL)
     assert alive == {}
     assert (tmp_path / 'bag' / 'parameters.yaml').is_file()       # no temporary directory
     # what was recorded up to the last half-second chunk is there to read
