@@ -240,7 +240,7 @@ def run(tmp_path_factory):
                          30.0, 'robot_disabled (the mock says disabled) and commands')
         t0 = time.monotonic()
         seen['disabled_start'] = probe.trigger('start')
-        probe.spin(0.5)
+        probe.spin(0.5)                        # observed for 0.5 s: disabled, still
         seen['disabled'] = probe.commands_between(t0)
         seen['disabled_diagnostics'] = [s for t, s in probe.diagnostics if t >= t0]
         seen['first_timeouts'] = list(probe.timeouts)
@@ -257,12 +257,12 @@ def run(tmp_path_factory):
         t2 = probe.spin_until(lambda: 'robot_disabled' in probe.last('faults'), 5.0,
                               'robot_disabled after the e-stop')
         seen['estop_message'] = probe.diagnostics[-1][1].message
-        probe.spin(0.5)
+        probe.spin(0.5)                        # observed for 0.5 s: halted
         seen['estopped'] = probe.commands_between(t2 + IN_FLIGHT_S)
         seen['estopped_velocity'] = probe.arm_velocity()
         probe.set_mock(estop=False)
         t3 = probe.spin_until(lambda: probe.last('faults') == '', 5.0, 'release')
-        probe.spin(0.5)
+        probe.spin(0.5)                        # observed for 0.5 s: idle until ~/start
         seen['released_modes'] = [v.value for t, s in probe.diagnostics if t >= t3
                                   for v in s.values if v.key == 'mode']
         # ~/start, ~/stop
@@ -271,16 +271,23 @@ def run(tmp_path_factory):
         probe.spin(0.3)
         seen['stop'] = probe.trigger('stop')
         t4 = time.monotonic()
-        probe.spin(0.5)
+        probe.spin(0.5)                        # observed for 0.5 s: stopped
         seen['stopped'] = probe.commands_between(t4 + IN_FLIGHT_S)
         # tracking again, then SIGTERM: a last zero, the 100 Hz joint states back
         seen['last_start'] = probe.trigger('start')
         t5 = time.monotonic()
-        probe.spin(0.5)
+        probe.spin_until(lambda: any(np.any(m.command) for m in probe.commands_between(t5)),
+                         5.0, 'motion after the last ~/start')
         seen['before_sigterm'] = probe.commands_between(t5)
         controller.send_signal(signal.SIGTERM)
+        signalled = time.monotonic()
         seen['sigterm_status'] = controller.wait(timeout=10.0)
-        probe.spin(0.5)
+        # both acknowledged before the controller exited: here once spun in
+        probe.spin_until(lambda: probe.commands[-1][0] > signalled
+                         and not np.any(probe.commands[-1][1].command), 5.0,
+                         'the zero command sent on SIGTERM')
+        probe.spin_until(lambda: probe.rates[-1] == 100, 5.0,
+                         'the joint-state rate of 100 Hz sent on SIGTERM')
         seen['after_sigterm'] = probe.commands[-1][1]
         seen['rates'], seen['timeouts'] = list(probe.rates), list(probe.timeouts)
         seen['restored_rate_hz'] = probe.joint_state_rate(1.0)
@@ -303,12 +310,13 @@ def mock_alone(probe):
     probe.command_pub = probe.node.create_publisher(JointCommand, COMMANDS, 10)
     probe.spin_until(lambda: probe.command_pub.get_subscription_count() > 0, 10.0,
                      "the mock's command subscription")
-    probe.timeout_pub.publish(Float64(data=1.0))
-    probe.spin(0.3)
-    probe.spin(0.5, publish=lambda: probe.command_pub.publish(command))
+    probe.timeout_pub.publish(Float64(data=1.0))   # latched: the mock takes it once matched
+    probe.spin_until(lambda: probe.timeout_pub.get_subscription_count() > 1, 10.0,
+                     "the mock's subscription to the command timeout")   # (and the probe's)
+    probe.spin(0.5, publish=lambda: probe.command_pub.publish(command))   # the stimulus
     seen['mapped_velocity'], seen['wanted_velocity'] = probe.arm_velocity(), wanted
     last = time.monotonic()
-    probe.spin(0.5)
+    probe.spin(0.5)                                # observed: still moving at 0.5 s
     seen['velocity_at_0_5_s'] = probe.arm_velocity()
     probe.spin_until(lambda: not np.any(probe.arm_velocity()), 3.0, 'hold after the timeout')
     seen['held_after_s'] = time.monotonic() - last

@@ -3,18 +3,18 @@
 
 Bad input (parameter files, outputs, arguments) is refused with one clear line and a
 non-zero exit before any work starts. The CLI runs in-process through `cli.main`
-(`helpers.cli_refuses`) unless a real process is the point: the entry point, a pipe,
-a signal.
+(`helpers.cli_refuses`) unless a real process is the point: the entry point
+(``python -m baxter_constrained_ctrl``), a closed pipe, Ctrl-C.
 """
 
 import json
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
 import tempfile
-import time
 
 from baxter_constrained_ctrl import cli
 from baxter_constrained_ctrl.bagtools import analysis, recording
@@ -23,7 +23,7 @@ from baxter_constrained_ctrl.bagtools.recording import write_simulation_bag
 from baxter_constrained_ctrl.errors import InvalidParameter
 from baxter_constrained_ctrl.offline import pareto, simulation
 from baxter_constrained_ctrl.params import load_config, read_node_parameters
-from helpers import BAGS, cli_refuses, must_not_run, ROOT, THETA0
+from helpers import BAGS, cli_refuses, must_not_run, ROOT, THETA0, wait_until
 import pytest
 
 Q = ','.join(f'{x:.12f}' for x in THETA0)
@@ -48,13 +48,18 @@ def test_inspect_json_has_every_documented_field():
     assert report['constrained_jacobian'] == 'paper'
 
 
-def test_inspect_set_overrides_a_parameter():
-    damped = json.loads(run('inspect', '--q', Q, '--json').stdout)
-    undamped = json.loads(run('inspect', '--q', Q, '--json', '--set', 'wc_damping=0.0').stdout)
+def inspect_json(capsys, *args):
+    """Return the report of ``baxter_ctrl inspect --q THETA0 --json args`` run in-process."""
+    assert cli.main(['inspect', '--q', Q, '--json', *args]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_inspect_set_overrides_a_parameter(capsys):
+    damped = inspect_json(capsys)
+    undamped = inspect_json(capsys, '--set', 'wc_damping=0.0')
     assert undamped['w_C_damped'] == pytest.approx(undamped['w_C'])
     assert damped['w_C_damped'] < damped['w_C']
-    nullspace = json.loads(run('inspect', '--q', Q, '--json',
-                               '--set', 'constrained_jacobian=nullspace').stdout)
+    nullspace = inspect_json(capsys, '--set', 'constrained_jacobian=nullspace')
     assert nullspace['constrained_jacobian'] == 'nullspace'
 
 
@@ -65,18 +70,21 @@ def test_inspect_set_overrides_a_parameter():
     (('simulate', '--config', '/no/such.yaml'), 'cannot read parameter file'),
     (('sweep', '--alphas', '0:1'), '--alphas expects START:STOP:STEP'),
 ])
-def test_errors_are_one_line_without_traceback(args, message):
-    result = run(*args)
-    assert result.returncode == 2
-    assert message in result.stderr
-    assert 'Traceback' not in result.stderr
+def test_errors_are_one_line_without_traceback(capsys, args, message):
+    try:
+        status = cli.main(list(args))
+    except SystemExit as exit_:                # what argparse refuses, it refuses so
+        status = exit_.code
+    err = capsys.readouterr().err
+    assert status == 2
+    assert message in err
+    assert 'Traceback' not in err
 
 
-def test_simulate_writes_its_json_report(tmp_path):
+def test_simulate_writes_its_json_report(tmp_path, capsys):
     out = tmp_path / 'r.json'
-    result = run('simulate', '--controller', 'closed_form', '--set', 'duration=1.0',
-                 '--json', str(out))
-    assert result.returncode == 0, result.stderr
+    assert cli.main(['simulate', '--controller', 'closed_form', '--set', 'duration=1.0',
+                     '--json', str(out)]) == 0
     report = json.loads(out.read_text())
     for key in ('controller', 'alpha', 'dt_s', 'steps', 'W_M', 'W_C', 'max_abs_error_mm',
                 'max_constraint_velocity_mm_s', 'joint_limit_violations',
@@ -84,7 +92,7 @@ def test_simulate_writes_its_json_report(tmp_path):
         assert key in report
     assert report['steps'] == 100 and report['controller'] == 'closed_form'
     assert set(report['step_time_ms']) == {'median', 'p99', 'max'}
-    assert 'closed_form alpha=' in result.stdout
+    assert 'closed_form alpha=' in capsys.readouterr().out
 
 
 # --- parameter files ---------------------------------------------------------------------
@@ -257,6 +265,22 @@ def test_an_interrupt_says_closed_and_readable_only_when_something_was_recorded(
     assert analyze_bag(bag)['complete'] is True
 
 
+def sweep_workers(pid: int) -> dict[int, float]:
+    """Return {pid: CPU time [s]} of the children of ``pid`` that ignore SIGINT (the pool's)."""
+    workers = {}
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()     # state, ppid, ...
+            ignored = re.search(r'SigIgn:\s*([0-9a-f]+)', (stat.parent / 'status').read_text())
+        except (OSError, IndexError):
+            continue                            # gone meanwhile
+        if int(fields[1]) == pid and ignored and int(ignored.group(1), 16) & (
+                1 << (signal.SIGINT - 1)):
+            workers[int(stat.parent.name)] = (int(fields[11]) + int(fields[12])) / \
+                os.sysconf('SC_CLK_TCK')        # utime + stime
+    return workers
+
+
 def test_ctrl_c_in_a_sweep_prints_one_line():
     sweep_ = subprocess.Popen(
         [sys.executable, '-m', 'baxter_constrained_ctrl', 'sweep', '--alphas', '0:1:0.1',
@@ -264,8 +288,12 @@ def test_ctrl_c_in_a_sweep_prints_one_line():
         start_new_session=True,
         # a shell's background job ignores SIGINT, and Python keeps that: undo it
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(6.0)                   # imports done, both workers simulating
-    os.killpg(sweep_.pid, signal.SIGINT)    # what a terminal's Ctrl-C does: the whole group
+    try:
+        # imports done, both workers simulating (0.3 s of CPU each)
+        wait_until(lambda: len(sweep_workers(sweep_.pid)) == 2 and min(
+            sweep_workers(sweep_.pid).values()) >= 0.3, 60.0, 'two workers simulating')
+    finally:
+        os.killpg(sweep_.pid, signal.SIGINT)    # what a terminal's Ctrl-C does: the group
     _, err = sweep_.communicate(timeout=60)
     assert sweep_.returncode == 130
     assert err.strip().splitlines() == ['baxter_ctrl: interrupted; nothing was recorded']

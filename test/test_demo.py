@@ -162,9 +162,10 @@ def test_an_interrupted_demo_leaves_a_readable_bag(tmp_path):
                                 stdout=out, stderr=subprocess.STDOUT, text=True,
                                 env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
     # interrupted while tracking, once 1.5 s of joint states are in closed chunks
-    wait_until(lambda: 'tracking started' in log.read_text()
+    wait_until(lambda: demo.poll() is not None or 'tracking started' in log.read_text()
                and recorded_span_s(bag) >= 1.5, 90.0, lambda: 'tracking and 1.5 s of joint '
                f'states recorded; the demo said:\n{log.read_text()[-2000:]}', poll_s=0.1)
+    assert demo.poll() is None, log.read_text()[-2000:]
     # both nodes run with the bag's parameters.yaml on their command lines
     assert sorted(nodes_started_with(bag / 'parameters.yaml')) == [
         'controller_node', 'mock_baxter'], log.read_text()
@@ -235,13 +236,15 @@ def test_the_demo_s_nodes_die_with_it_even_by_sigkill(tmp_path):
             if 'started (pids' in line:
                 pids[:] = [int(p) for p in line.split('(pids ')[1].split(')')[0].split(', ')]
         return pids
-    wait_until(started, 90.0, lambda: 'the demo starting its nodes; it said:\n'
-               + log.read_text()[-2000:], poll_s=0.1)
-    assert len(pids) == 2
+    wait_until(lambda: demo.poll() is not None or started(), 90.0,
+               lambda: 'the demo starting its nodes; it said:\n' + log.read_text()[-2000:],
+               poll_s=0.1)
+    assert len(pids) == 2, log.read_text()[-2000:]
     # kill it once 2 s of joint states are in closed chunks
-    wait_until(lambda: recorded_span_s(tmp_path / 'bag') >= 2.0, 90.0,
-               lambda: '2 s of joint states recorded; the demo said:\n'
+    wait_until(lambda: demo.poll() is not None or recorded_span_s(tmp_path / 'bag') >= 2.0,
+               90.0, lambda: '2 s of joint states recorded; the demo said:\n'
                + log.read_text()[-2000:], poll_s=0.2)
+    assert demo.poll() is None, log.read_text()[-2000:]
     demo.send_signal(signal.SIGKILL)
     demo.wait()
     try:

@@ -262,7 +262,7 @@ def test_the_clock_runs_without_commands_and_a_command_only_changes_the_input(ar
     assert one_call.clock_s == pytest.approx(10.101)
 
 
-def test_a_40_s_run_takes_well_under_10_s_of_cpu(arm):
+def test_a_40_s_run_takes_under_5_s_of_cpu(arm):
     plant = DynamicArm(arm, THETA0)
     plant.advance(0.0, STEP)
     start = time.process_time()

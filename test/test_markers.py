@@ -57,7 +57,16 @@ def test_markers_and_robot_description_over_dds(ros):
     probe.node.create_subscription(String, '/robot_description', descriptions.append,
                                    _latched())
     probe.node.create_subscription(MarkerArray, '/controller_node/markers', arrays.append, 10)
-    probe.spin(2.5, probe.publish)
+
+    def longest(name):
+        return max((len(m.points) for a in arrays for m in a.markers if m.ns == name),
+                   default=0)
+    # 2 Hz: three arrays, and both paths at their bound of 30 points, then one array more
+    probe.spin_until(lambda: descriptions and len(arrays) >= 3 and longest('desired_path')
+                     == longest('followed_path') == 30, 10.0, 'three marker arrays with '
+                     'both paths at 30 points', probe.publish)
+    count = len(arrays)
+    probe.spin_until(lambda: len(arrays) > count, 10.0, 'the next marker array', probe.publish)
     assert node.loop.mode == 'tracking'
     assert [d.data for d in descriptions] == [urdf_path().read_text()]
     assert len(arrays) >= 3                        # 2 Hz
@@ -88,11 +97,15 @@ def test_markers_and_robot_description_over_dds(ros):
 def test_the_recorder_writes_the_description_and_the_markers(ros, tmp_path):
     make, probe, context, executor = ros
     writer = BagWriter(tmp_path / 'bag')
+    written = []                                   # the topics, as the recorder writes them
+    write = writer.write
+    writer.write = lambda topic, *args: (written.append(topic), write(topic, *args))
     recorder = BagRecorder(writer, context=context)
     executor.add_node(recorder)
     make()
     try:
-        probe.spin(2.0, probe.publish)
+        probe.spin_until(lambda: {'/robot_description', '/controller_node/markers'} <= set(
+            written), 10.0, 'the description and a marker array written', probe.publish)
     finally:
         executor.remove_node(recorder)
         recorder.destroy_node()
