@@ -267,8 +267,10 @@ def run(tmp_path_factory):
                                   for v in s.values if v.key == 'mode']
         # ~/start, ~/stop
         seen['restart'] = probe.trigger('start')
-        probe.spin_until(lambda: probe.last('mode') == 'tracking', 5.0, 'tracking again')
-        probe.spin(0.3)
+        t_again = probe.spin_until(lambda: probe.last('mode') == 'tracking', 5.0,
+                                   'tracking again')
+        probe.spin_until(lambda: any(np.any(m.command) for m in probe.commands_between(t_again)),
+                         5.0, 'motion after the restart')
         seen['stop'] = probe.trigger('stop')
         t4 = time.monotonic()
         probe.spin(0.5)                        # observed for 0.5 s: stopped
@@ -281,7 +283,10 @@ def run(tmp_path_factory):
         seen['before_sigterm'] = probe.commands_between(t5)
         controller.send_signal(signal.SIGTERM)
         signalled = time.monotonic()
-        seen['sigterm_status'] = controller.wait(timeout=10.0)
+        # spun meanwhile: no backlog of joint states to count in the rate measured next
+        probe.spin_until(lambda: controller.poll() is not None, 10.0,
+                         'the controller to exit on SIGTERM')
+        seen['sigterm_status'] = controller.returncode
         # both acknowledged before the controller exited: here once spun in
         probe.spin_until(lambda: probe.commands[-1][0] > signalled
                          and not np.any(probe.commands[-1][1].command), 5.0,
@@ -322,7 +327,7 @@ def mock_alone(probe):
     seen['held_after_s'] = time.monotonic() - last
     position = JointCommand(mode=JointCommand.POSITION_MODE, names=list(ARM_JOINTS),
                             command=THETA0.tolist())
-    probe.spin(0.5, publish=lambda: probe.command_pub.publish(position))
+    probe.spin(0.5, publish=lambda: probe.command_pub.publish(position))   # the stimulus
     seen['position_mode_velocity'] = probe.arm_velocity()
     return seen
 

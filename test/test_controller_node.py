@@ -414,9 +414,8 @@ def test_the_production_period_loop_runs_or_counts_every_period(ros):
         periods.append((scheduled, skipped))
         node.run_period(scheduled, started, skipped)
     try:
-        for _ in range(20):                              # a first state, as from the robot
-            probe.publish()
-            executor.spin_once(timeout_sec=0.01)
+        probe.spin_until(lambda: node.loop._input is not None, 10.0,   # as from the robot
+                         'a first joint state', probe.publish)
         overruns = spin_periodic(executor, node.period_s, on_period,
                                  lambda: len(periods) < 300,
                                  between=lambda quiet_s: probe.publish())
