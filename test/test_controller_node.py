@@ -414,8 +414,9 @@ def test_the_production_period_loop_runs_or_counts_every_period(ros):
         periods.append((scheduled, skipped))
         node.run_period(scheduled, started, skipped)
     try:
-        probe.spin_until(lambda: node.loop._input is not None, 10.0,   # as from the robot
-                         'a first joint state', probe.publish)
+        for _ in range(20):                              # a first state, as from the robot
+            probe.publish()
+            executor.spin_once(timeout_sec=0.01)
         overruns = spin_periodic(executor, node.period_s, on_period,
                                  lambda: len(periods) < 300,
                                  between=lambda quiet_s: probe.publish())
@@ -515,7 +516,7 @@ def test_mock_killed_and_restarted_the_controller_resumes_without_a_jump(ros, ca
                          'tracking the restarted mock', rate_hz=200.0)
         # the start that resumed: read now, since a later stall on a loaded machine may
         # (rightly) re-anchor at wherever the arm has moved to by then
-        resumed_from = node.loop._trajectory.sample(0).position_m
+        resumed_from = node.loop.trajectory.sample(0).position_m
         probe.spin_until(lambda: half_a_second_of_motion(restarted), 10.0,
                          '0.5 s of tracking the restarted mock')
         np.testing.assert_allclose(resumed_from,
