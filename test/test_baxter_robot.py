@@ -1,23 +1,20 @@
 """
-Baxter's own interface: JointCommand, its timeout, the joint-state rate, the enable state.
+Baxter's own interface (runtime/baxter_robot.py): JointCommand, its timeout, rates, enabling.
 
 First without ROS (`runtime.baxter_robot`, the loop's ``robot_disabled`` fault, the bag
 types), then controller_node against mock_baxter as separate processes over DDS with
 ``command_type: baxter_joint_command``: one scripted run (disabled, enabled, e-stopped,
-restarted, stopped, SIGTERM), observed by a probe node, then checked piece by piece; last
-``baxter_ctrl demo --command-type baxter_joint_command`` and its bag.
+restarted, stopped, SIGTERM), observed by a probe node, then checked piece by piece. The
+demo with this command type is in test_demo.py.
 """
 
 import os
 from pathlib import Path
 import random
 import signal
-import subprocess
-import sys
 import time
 
-from baxter_constrained_ctrl.bagtools.analysis import _command_velocities
-from baxter_constrained_ctrl.bagtools.bagio import read_bag, TYPESTORE
+from baxter_constrained_ctrl.bagtools.bagio import TYPESTORE
 from baxter_constrained_ctrl.errors import InvalidInput
 from baxter_constrained_ctrl.model.kinematics import ARM_JOINTS
 from baxter_constrained_ctrl.nodes.processes import start_node, stop_node
@@ -37,6 +34,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import serialize_message
+from ros_probe import spin_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt16
 from std_srvs.srv import Trigger
@@ -114,15 +112,6 @@ def test_values_are_mapped_by_name_in_any_order():
             values_by_name(names_, values_, ARM_JOINTS)
 
 
-def test_analysis_reads_velocity_mode_joint_commands_by_name():
-    names = list(reversed(ARM_JOINTS))
-    msg = TYPESTORE.types['baxter_core_msgs/msg/JointCommand'](
-        mode=2, command=np.arange(7.0)[::-1].copy(), names=names)
-    np.testing.assert_array_equal(_command_velocities(msg, list(ARM_JOINTS)), np.arange(7.0))
-    msg.mode = 1                                  # position mode: not velocities
-    assert _command_velocities(msg, list(ARM_JOINTS)) is None
-
-
 def test_the_loop_refuses_to_track_until_the_robot_is_ready():
     loop = ControlLoop(load_config(None, {'controller': 'closed_form'}))
     names, q = list(ARM_JOINTS), THETA0.tolist()
@@ -182,11 +171,7 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.005)
 
     def spin_until(self, condition, timeout_s, what):
-        end = time.monotonic() + timeout_s
-        while not condition():
-            assert time.monotonic() < end, f'no {what} within {timeout_s:g} s'
-            self.executor.spin_once(timeout_sec=0.01)
-        return time.monotonic()
+        return spin_until(self.executor, condition, timeout_s, what)
 
     def call(self, client, request, timeout_s=10.0):
         assert client.wait_for_service(timeout_sec=timeout_s), f'no {client.srv_name}'
@@ -255,7 +240,7 @@ def run(tmp_path_factory):
                          30.0, 'robot_disabled (the mock says disabled) and commands')
         t0 = time.monotonic()
         seen['disabled_start'] = probe.trigger('start')
-        probe.spin(0.5)
+        probe.spin(0.5)                        # observed for 0.5 s: disabled, still
         seen['disabled'] = probe.commands_between(t0)
         seen['disabled_diagnostics'] = [s for t, s in probe.diagnostics if t >= t0]
         seen['first_timeouts'] = list(probe.timeouts)
@@ -272,30 +257,42 @@ def run(tmp_path_factory):
         t2 = probe.spin_until(lambda: 'robot_disabled' in probe.last('faults'), 5.0,
                               'robot_disabled after the e-stop')
         seen['estop_message'] = probe.diagnostics[-1][1].message
-        probe.spin(0.5)
+        probe.spin(0.5)                        # observed for 0.5 s: halted
         seen['estopped'] = probe.commands_between(t2 + IN_FLIGHT_S)
         seen['estopped_velocity'] = probe.arm_velocity()
         probe.set_mock(estop=False)
         t3 = probe.spin_until(lambda: probe.last('faults') == '', 5.0, 'release')
-        probe.spin(0.5)
+        probe.spin(0.5)                        # observed for 0.5 s: idle until ~/start
         seen['released_modes'] = [v.value for t, s in probe.diagnostics if t >= t3
                                   for v in s.values if v.key == 'mode']
         # ~/start, ~/stop
         seen['restart'] = probe.trigger('start')
-        probe.spin_until(lambda: probe.last('mode') == 'tracking', 5.0, 'tracking again')
-        probe.spin(0.3)
+        t_again = probe.spin_until(lambda: probe.last('mode') == 'tracking', 5.0,
+                                   'tracking again')
+        probe.spin_until(lambda: any(np.any(m.command) for m in probe.commands_between(t_again)),
+                         5.0, 'motion after the restart')
         seen['stop'] = probe.trigger('stop')
         t4 = time.monotonic()
-        probe.spin(0.5)
+        probe.spin(0.5)                        # observed for 0.5 s: stopped
         seen['stopped'] = probe.commands_between(t4 + IN_FLIGHT_S)
         # tracking again, then SIGTERM: a last zero, the 100 Hz joint states back
         seen['last_start'] = probe.trigger('start')
         t5 = time.monotonic()
-        probe.spin(0.5)
+        probe.spin_until(lambda: any(np.any(m.command) for m in probe.commands_between(t5)),
+                         5.0, 'motion after the last ~/start')
         seen['before_sigterm'] = probe.commands_between(t5)
         controller.send_signal(signal.SIGTERM)
-        seen['sigterm_status'] = controller.wait(timeout=10.0)
-        probe.spin(0.5)
+        signalled = time.monotonic()
+        # spun meanwhile: no backlog of joint states to count in the rate measured next
+        probe.spin_until(lambda: controller.poll() is not None, 10.0,
+                         'the controller to exit on SIGTERM')
+        seen['sigterm_status'] = controller.returncode
+        # both acknowledged before the controller exited: here once spun in
+        probe.spin_until(lambda: probe.commands[-1][0] > signalled
+                         and not np.any(probe.commands[-1][1].command), 5.0,
+                         'the zero command sent on SIGTERM')
+        probe.spin_until(lambda: probe.rates[-1] == 100, 5.0,
+                         'the joint-state rate of 100 Hz sent on SIGTERM')
         seen['after_sigterm'] = probe.commands[-1][1]
         seen['rates'], seen['timeouts'] = list(probe.rates), list(probe.timeouts)
         seen['restored_rate_hz'] = probe.joint_state_rate(1.0)
@@ -318,18 +315,19 @@ def mock_alone(probe):
     probe.command_pub = probe.node.create_publisher(JointCommand, COMMANDS, 10)
     probe.spin_until(lambda: probe.command_pub.get_subscription_count() > 0, 10.0,
                      "the mock's command subscription")
-    probe.timeout_pub.publish(Float64(data=1.0))
-    probe.spin(0.3)
-    probe.spin(0.5, publish=lambda: probe.command_pub.publish(command))
+    probe.timeout_pub.publish(Float64(data=1.0))   # latched: the mock takes it once matched
+    probe.spin_until(lambda: probe.timeout_pub.get_subscription_count() > 1, 10.0,
+                     "the mock's subscription to the command timeout")   # (and the probe's)
+    probe.spin(0.5, publish=lambda: probe.command_pub.publish(command))   # the stimulus
     seen['mapped_velocity'], seen['wanted_velocity'] = probe.arm_velocity(), wanted
     last = time.monotonic()
-    probe.spin(0.5)
+    probe.spin(0.5)                                # observed: still moving at 0.5 s
     seen['velocity_at_0_5_s'] = probe.arm_velocity()
     probe.spin_until(lambda: not np.any(probe.arm_velocity()), 3.0, 'hold after the timeout')
     seen['held_after_s'] = time.monotonic() - last
     position = JointCommand(mode=JointCommand.POSITION_MODE, names=list(ARM_JOINTS),
                             command=THETA0.tolist())
-    probe.spin(0.5, publish=lambda: probe.command_pub.publish(position))
+    probe.spin(0.5, publish=lambda: probe.command_pub.publish(position))   # the stimulus
     seen['position_mode_velocity'] = probe.arm_velocity()
     return seen
 
@@ -387,17 +385,3 @@ def test_the_mock_maps_names_honours_the_timeout_and_refuses_position_mode(run):
     np.testing.assert_allclose(run['velocity_at_0_5_s'], run['wanted_velocity'])
     assert 0.9 <= run['held_after_s'] <= 1.5
     assert not np.any(run['position_mode_velocity'])
-
-
-def test_the_demo_runs_with_joint_commands(tmp_path):
-    bag = tmp_path / 'bag'
-    result = subprocess.run(
-        [sys.executable, '-m', 'baxter_constrained_ctrl', 'demo', '--command-type',
-         'baxter_joint_command', '--duration', '2', '--bag', str(bag)],
-        capture_output=True, text=True, timeout=60)
-    assert result.returncode == 0, result.stderr[-3000:]
-    commands = [m.msg for m in read_bag(bag, [COMMANDS])]
-    assert all(m.mode == 2 for m in commands) and any(np.any(m.command) for m in commands)
-    assert not np.any(commands[-1].command)
-    states = [m.msg for m in read_bag(bag, ['/robot/state'])]
-    assert states and all(s.enabled for s in states)

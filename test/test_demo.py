@@ -1,0 +1,267 @@
+"""
+``baxter_ctrl demo``: mock_baxter and controller_node as separate processes over DDS, recorded.
+
+One demo, run as a user runs it on Baxter's own interface (``--command-type
+baxter_joint_command``): 10 s of the paper trajectory recorded into a rosbag2 MCAP bag,
+then checked from the bag (the tracking error, the constraint velocity recomputed from
+the recorded joint states, the limits, the last command being zero after the controller
+is stopped) and from what the command printed. Demos that are interfered with (the mock
+frozen, the demo interrupted or killed) run on their own, with the default command
+type; the demo's nodes must never outlive it, and what it recorded must stay readable.
+"""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
+from baxter_constrained_ctrl.bagtools.bagio import read_bag
+from baxter_constrained_ctrl.bagtools.replay import replay_bag
+from baxter_constrained_ctrl.errors import BagError
+from baxter_constrained_ctrl.nodes.demo import _parameter_file, run_demo
+from baxter_constrained_ctrl.resources import config_path
+from helpers import record_row, wait_until
+from mcap.reader import make_reader
+import numpy as np
+import pytest
+import yaml
+
+COMMANDS = '/robot/limb/right/joint_command'
+DEMO = [sys.executable, '-m', 'baxter_constrained_ctrl', 'demo']
+
+
+@pytest.fixture(scope='module')
+def demo_run(tmp_path_factory):
+    """
+    Run ``baxter_ctrl demo`` for 10 s on Baxter's JointCommand; return (process, analysis, bag).
+
+    qp_time_limit 0: the live QP's wall-clock budget would turn a preemption of this
+    loaded machine into a fallback, and this run checks the QP itself (the budget has its
+    own test in test_qp.py). The analysis is None if the demo left no closed bag.
+    """
+    bag = tmp_path_factory.mktemp('demo') / 'bag'
+    done = subprocess.run([*DEMO, '--command-type', 'baxter_joint_command', '--duration', '10',
+                           '--set', 'qp_time_limit=0', '--bag', str(bag)],
+                          capture_output=True, text=True, timeout=180, env=dict(os.environ))
+    result = analyze_bag(bag) if (bag / 'metadata.yaml').is_file() else None
+    return done, result, bag
+
+
+def test_tracks_the_paper_trajectory_over_dds(demo_run):
+    done, result, _ = demo_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert result['duration_s'] >= 9.5
+    assert result['max_abs_error_mm'] <= 5.0
+    # recomputed from the recorded joint states: the world anchor (the default) holds C
+    # on the plane of the start pose to a tenth of a millimetre (FORMULATION section 9)
+    assert result['constraint_anchor'] == 'world'
+    assert result['max_constraint_error_mm'] <= 0.1
+    # and from the velocities: C moves along the plane's normal only by the feedback
+    # -k_c g (k_c = 10 1/s), plus second-order terms of a state some milliseconds old
+    assert result['max_constraint_velocity_mm_s'] <= 0.5 + 10.0 * result['max_constraint_error_mm']
+    assert result['max_constraint_velocity_fd_mm_s'] <= \
+        0.5 + 10.0 * result['max_constraint_error_mm']
+    assert result['joint_limit_violations'] == 0 and result['speed_limit_violations'] == 0
+    assert result['fallbacks'] == 0
+    assert result['command_rate_hz'] == pytest.approx(100.0, rel=0.05)
+    assert result['disagreement']['tool_position_mm'] < 1e-9
+
+
+def test_the_bag_is_readable_by_mcap_and_ends_with_a_zero_command(demo_run):
+    done, _, bag = demo_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    files = list(bag.glob('*.mcap'))
+    assert len(files) == 1
+    with open(files[0], 'rb') as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        topics = {c.topic for c in summary.channels.values()}
+        assert '/robot/joint_states' in topics and '/diagnostics' in topics
+        assert summary.statistics.message_count > 1000
+        assert {s.encoding for s in summary.schemas.values()} == {'ros2msg'}
+    commands = [m.msg for m in read_bag(bag, [COMMANDS])]
+    assert np.abs(commands[len(commands) // 2].command).max() > 0
+    np.testing.assert_array_equal(commands[-1].command, 0.0)
+
+
+def test_the_demo_runs_with_a_command_type_other_than_the_default(demo_run):
+    # it once waited 33 s and named the wrong cause: the mock now takes the controller's
+    # command type from the demo, and the demo prints the analysis of its bag
+    done, result, _ = demo_run
+    assert done.returncode == 0, done.stderr[-2000:]
+    summary = [line for line in done.stdout.splitlines() if not line.startswith('[')]
+    assert any(line.startswith(f"run of {result['duration_s']:.1f} s") for line in summary), \
+        summary
+    assert any('QP fallbacks 0' in line for line in summary), summary
+    record_row('`baxter_ctrl demo --duration 10 --command-type baxter_joint_command`', 1,
+               'runs, recorded, analysed', 'exit 0, "run of 10.0 s", commands as JointCommand')
+
+
+@pytest.mark.parametrize('command_type', ['float64_array', 'joint_state',
+                                          'baxter_joint_command'])
+def test_the_mock_is_given_the_controllers_command_interface(command_type):
+    text, config = _parameter_file(config_path('controller'), 3.0,
+                                   {'command_type': command_type})
+    mock = yaml.safe_load(text)['mock_baxter']['ros__parameters']
+    assert config.command_type == command_type
+    assert mock['command_type'] == command_type
+    assert mock['command_topic'] == config.resolved_command_topic
+
+
+def test_the_demo_runs_with_joint_commands(demo_run):
+    done, _, bag = demo_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    commands = [m.msg for m in read_bag(bag, [COMMANDS])]
+    assert all(m.mode == 2 for m in commands) and any(np.any(m.command) for m in commands)
+    assert not np.any(commands[-1].command)
+    states = [m.msg for m in read_bag(bag, ['/robot/state'])]
+    assert states and all(s.enabled for s in states)
+
+
+# --- demos interfered with ----------------------------------------------------------------
+
+def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
+    # the mock frozen for 0.4 s, 2 s into tracking (as when this machine stalls): the
+    # controller stops on stale input and waits; the demo, as operator, starts it again
+    pids, freezes = [], []
+
+    def freeze():
+        os.kill(pids[0], signal.SIGSTOP)
+        time.sleep(0.4)                                  # the stimulus: frozen for 0.4 s
+        os.kill(pids[0], signal.SIGCONT)
+
+    def log(text):
+        if 'started (pids ' in text:                     # mock_baxter first
+            pids.extend(int(p) for p in text.split('(pids ')[1].split(')')[0].split(', '))
+        if text.startswith('demo: tracking started') and not freezes:
+            freezes.append(threading.Timer(2.0, freeze))
+            freezes[0].start()
+    result = run_demo(None, 5.0, str(tmp_path / 'bag'), {'qp_time_limit': 0.0}, log=log)
+    freezes[0].join()
+    # (a stall of this machine's own may have added a restart)
+    assert result['restarts'] >= 1 and result['runs'] == result['restarts'] + 1
+    assert result['duration_s'] >= 5.0
+    assert result['max_constraint_error_mm'] <= 0.2
+    assert result['joint_limit_violations'] == 0 and result['speed_limit_violations'] == 0
+    # replay takes the first run only, and says so: replayed against the first run's
+    # path and plane, the second would differ by the whole command
+    replay = replay_bag(tmp_path / 'bag')
+    assert replay['runs'] == result['runs'] and replay['runs_replayed'] == 1
+    assert replay['max_abs_difference_rad_s'] < 1e-6 < replay['max_abs_recorded_rad_s']
+
+
+def test_an_interrupted_demo_leaves_a_readable_bag(tmp_path):
+    bag = tmp_path / 'interrupted'
+    log = tmp_path / 'demo.log'                 # a file: a pipe nobody reads would fill
+    with open(log, 'w') as out:
+        demo = subprocess.Popen([*DEMO, '--duration', '30', '--bag', str(bag)],
+                                stdout=out, stderr=subprocess.STDOUT, text=True,
+                                env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
+    # interrupted while tracking, once 1.5 s of joint states are in closed chunks
+    wait_until(lambda: demo.poll() is not None or 'tracking started' in log.read_text()
+               and recorded_span_s(bag) >= 1.5, 90.0, lambda: 'tracking and 1.5 s of joint '
+               f'states recorded; the demo said:\n{log.read_text()[-2000:]}', poll_s=0.1)
+    assert demo.poll() is None, log.read_text()[-2000:]
+    # both nodes run with the bag's parameters.yaml on their command lines
+    assert sorted(nodes_started_with(bag / 'parameters.yaml')) == [
+        'controller_node', 'mock_baxter'], log.read_text()
+    demo.send_signal(signal.SIGTERM)
+    demo.wait(timeout=60)
+    output = log.read_text()
+    assert demo.returncode == 130, output
+    assert 'Traceback' not in output
+    assert (bag / 'metadata.yaml').is_file()
+    states = list(read_bag(bag, ['/robot/joint_states']))
+    assert len(states) > 100
+    # the nodes were stopped too: nothing of the demo keeps running
+    assert nodes_started_with(bag / 'parameters.yaml') == []
+
+
+def nodes_started_with(params):
+    """Return the package's nodes whose command line names the parameter file ``params``."""
+    # argv from /proc, whole: ``ps`` cuts its lines at the terminal's width
+    nodes = []
+    for cmdline in Path('/proc').glob('[0-9]*/cmdline'):
+        try:
+            argv = cmdline.read_bytes().decode(errors='replace').split('\0')
+        except OSError:                        # the process ended meanwhile
+            continue
+        modules = [a for a in argv if a.startswith('baxter_constrained_ctrl.nodes.')]
+        if str(params) in argv and modules:
+            nodes.append(modules[0].rsplit('.', 1)[1])
+    return nodes
+
+
+def command_line(pid: int) -> str:
+    """Return the command line of ``pid``, '' if it is gone."""
+    try:
+        return Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ').decode()
+    except OSError:
+        return ''
+
+
+def recorded_span_s(bag: Path) -> float:
+    """Return the span [s] of the joint states readable in ``bag`` while it is written."""
+    stamps = []
+    try:
+        for m in read_bag(bag, ['/robot/joint_states']):
+            stamps.append(m.timestamp_ns)
+    except BagError:
+        pass                                  # not closed: what is there so far
+    return (stamps[-1] - stamps[0]) * 1e-9 if len(stamps) > 1 else 0.0
+
+
+def running(pid: int) -> bool:
+    """Whether ``pid`` is a live process (not gone, not a zombie)."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except OSError:
+        return False
+
+
+def test_the_demo_s_nodes_die_with_it_even_by_sigkill(tmp_path):
+    # the output goes to a file: a pipe nobody reads any more would fill and block the nodes
+    log = tmp_path / 'demo.log'
+    with open(log, 'w') as out:
+        demo = subprocess.Popen([*DEMO, '--duration', '20', '--bag', str(tmp_path / 'bag')],
+                                stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ))
+    pids = []
+
+    def started():
+        for line in log.read_text().splitlines():
+            if 'started (pids' in line:
+                pids[:] = [int(p) for p in line.split('(pids ')[1].split(')')[0].split(', ')]
+        return pids
+    wait_until(lambda: demo.poll() is not None or started(), 90.0,
+               lambda: 'the demo starting its nodes; it said:\n' + log.read_text()[-2000:],
+               poll_s=0.1)
+    assert len(pids) == 2, log.read_text()[-2000:]
+    # kill it once 2 s of joint states are in closed chunks
+    wait_until(lambda: demo.poll() is not None or recorded_span_s(tmp_path / 'bag') >= 2.0,
+               90.0, lambda: '2 s of joint states recorded; the demo said:\n'
+               + log.read_text()[-2000:], poll_s=0.2)
+    assert demo.poll() is None, log.read_text()[-2000:]
+    demo.send_signal(signal.SIGKILL)
+    demo.wait()
+    try:
+        wait_until(lambda: not any(running(p) for p in pids), 15.0,
+                   'both nodes exiting after the demo was killed', poll_s=0.1)
+    finally:
+        alive = {p: command_line(p) for p in pids if running(p)}
+        for p in alive:
+            os.kill(p, signal.SIGKILL)
+    assert alive == {}
+    assert (tmp_path / 'bag' / 'parameters.yaml').is_file()       # no temporary directory
+    # what was recorded up to the last half-second chunk is there to read
+    states = []
+    with pytest.raises(BagError, match='not closed|cut off'):
+        for m in read_bag(tmp_path / 'bag', ['/robot/joint_states']):
+            states.append(m.timestamp_ns)
+    assert len(states) > 100 and (states[-1] - states[0]) * 1e-9 > 1.0
+    record_row('demo killed with SIGKILL', 1, 'both nodes exit (parent-death signal), '
+               'the bag readable', f'both nodes exited; {len(states)} joint states read '
+               'back from the killed recording')
