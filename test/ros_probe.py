@@ -1,8 +1,9 @@
 """
 A fake Baxter for node tests.
 
-`Probe` publishes joint states (a shuffled full-Baxter set by default) and records the
-commands, diagnostics and metrics the controller sends; the ``ros`` fixture of conftest.py
+`Probe` publishes joint states (a shuffled full-Baxter set by default) of a kinematic arm
+that moves by the commands it receives (from THETA0), and records the commands,
+diagnostics and metrics the controller sends; the ``ros`` fixture of conftest.py
 yields a factory of controller nodes, a probe, the context and a single-threaded executor
 spun in bounded loops. `spin_until` spins an executor until a condition holds, with a
 deadline: what a test waits for, it waits on.
@@ -54,17 +55,31 @@ class Probe:
         self.executor = executor
         self.state_pub = self.node.create_publisher(JointState, '/robot/joint_states', 10)
         self.commands, self.diagnostics, self.metrics = [], [], []
+        self._q, self._q_at = np.array(THETA0, dtype=float), None   # the arm, and when
         self.node.create_subscription(Float64MultiArray, '/right_arm_velocity_controller/'
-                                      'commands', lambda m: self.commands.append(
-                                          (time.monotonic(), np.array(m.data))), 100)
+                                      'commands', self._on_command, 100)
         self.node.create_subscription(DiagnosticArray, '/diagnostics',
                                       lambda m: self.diagnostics.extend(m.status), 100)
         self.node.create_subscription(JointState, '/controller_node/metrics',
                                       lambda m: self.metrics.append(dict(
                                           zip(m.name, m.position))), 100)
 
-    def publish(self, q=THETA0, names=None, positions=None, shuffle=True, stamp=None):
-        """Publish one joint state: ``q`` on the arm (0.3 elsewhere) unless given raw."""
+    def _on_command(self, msg):
+        now = time.monotonic()
+        self.arm_q(now)                          # up to now with the command before
+        self.commands.append((now, np.array(msg.data)))
+
+    def arm_q(self, now=None):
+        """Return the arm's angles now: THETA0 moved on by every command received [rad]."""
+        now = time.monotonic() if now is None else now
+        if self.commands and self._q_at is not None:
+            self._q = self._q + self.commands[-1][1] * (now - self._q_at)
+        self._q_at = now
+        return self._q.copy()
+
+    def publish(self, q=None, names=None, positions=None, shuffle=True, stamp=None):
+        """Publish one joint state: ``q`` (default: the arm's) on the arm (0.3 elsewhere)."""
+        q = self.arm_q() if q is None else q
         names = list(BAXTER_JOINTS) if names is None else names
         if positions is None:
             full = dict.fromkeys(BAXTER_JOINTS, 0.3)

@@ -14,10 +14,11 @@ from baxter_constrained_ctrl import cli
 from baxter_constrained_ctrl.bagtools.analysis import (_command_velocities, analyze_bag,
                                                        run_starts, RunData)
 from baxter_constrained_ctrl.bagtools.bagio import (BagWriter, joint_state, point_stamped,
-                                                    read_bag, TOPICS, TYPESTORE)
+                                                    read_bag, TYPESTORE)
 from baxter_constrained_ctrl.bagtools.recording import write_parameters, write_simulation_bag
 from baxter_constrained_ctrl.bagtools.replay import replay_bag
 from baxter_constrained_ctrl.errors import BagError
+from baxter_constrained_ctrl.interface import TOPIC_TYPES
 from baxter_constrained_ctrl.model.kinematics import ARM_JOINTS
 from baxter_constrained_ctrl.offline.simulation import simulate
 from baxter_constrained_ctrl.params import load_config
@@ -111,7 +112,7 @@ def test_sample_bags_W_M_is_what_pinocchio_gives_from_the_recorded_joint_states(
 
 def rewrite(source, target, change=None, topics=None, parameters=True):
     """Copy a bag message by message through ``change(topic, msg, t) -> records``."""
-    with BagWriter(target, {**TOPICS, **(topics or {})}) as writer:
+    with BagWriter(target, {**TOPIC_TYPES, **(topics or {})}) as writer:
         for topic, msg, t in read_bag(source):
             for topic_, msg_, t_ in (change(topic, msg, t) if change else [(topic, msg, t)]):
                 writer.write_message(topic_, t_, msg_)

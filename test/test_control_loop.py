@@ -110,7 +110,6 @@ def test_after_an_e_stop_only_start_resumes_whatever_autostart_says(loop_factory
     out = feed(loop, THETA0, 0.5, 20)
     assert loop.mode is Mode.IDLE
     assert all(np.all(o.theta_dot == 0.0) for o in out)
-    assert FaultName.ROBOT_DISABLED in [f.name for f in out[-1].faults]
     assert loop.start(0.7) == '' and loop.mode is Mode.TRACKING
 
 

@@ -53,7 +53,9 @@ def test_shuffled_full_baxter_joint_state_is_matched_by_name(ros):
     probe.spin_until(lambda: sum(np.abs(c).max() > 0 for _, c in probe.commands) >= 10
                      and probe.metrics, 10.0, '10 commands of motion', probe.publish)
     assert node.loop.mode == 'tracking'
-    np.testing.assert_allclose(node.loop.gate.latest.q, THETA0)
+    # the arm's angles, found by name among Baxter's 17 in shuffled order (a wrong match
+    # takes another joint's 0.3 rad); the probe's arm moved on a little since
+    np.testing.assert_allclose(node.loop.gate.latest.q, probe.arm_q(), atol=1e-3)
     assert all(c.size == 7 and np.all(np.isfinite(c)) for _, c in probe.commands)
     assert probe.metrics[-1]['constraint_velocity_mm_s'] < 1e-9
 
@@ -485,7 +487,7 @@ def first_half_second(commands):
     return [np.abs(c).max() for t, c in commands if start <= t <= start + 0.5]
 
 
-def test_mock_killed_and_restarted_the_controller_resumes_without_a_jump(ros, campaign):
+def test_mock_killed_and_restarted_the_controller_halts_until_start_no_jump(ros, campaign):
     make, probe, context, executor = ros
     # no self-motion ramp: with it the first command scales with the microseconds between
     # the start and the first period, and two starts cannot be compared to 1e-6
@@ -511,11 +513,22 @@ def test_mock_killed_and_restarted_the_controller_resumes_without_a_jump(ros, ca
             killed + TIMEOUT_S + PERIOD_S + MARGIN_S, time.monotonic()))
         mock = subprocess.Popen([sys.executable, '-m',
                                  'baxter_constrained_ctrl.nodes.mock_baxter'], env=env)
+        # paused longer than resume_timeout: halted, no restart by itself
+        probe.spin_until(lambda: node.loop.mode == 'idle' and node.loop.gate.latest is not None
+                         and not node.loop.gate.is_stale(time.monotonic()), 60.0,
+                         "the restarted mock's joint states, the controller halted")
+        halted = time.monotonic()
+        probe.spin(0.3)                             # an observation window: no command
+        assert node.loop.mode == 'idle' and all(
+            np.all(c == 0) for c in probe.commands_between(halted, time.monotonic()))
+        assert any('resume_timeout' in s.message for s in probe.diagnostics)
         restarted = time.monotonic()
-        probe.spin_until(lambda: node.loop.mode == 'tracking', 60.0,
-                         'tracking the restarted mock', rate_hz=200.0)
-        # the start that resumed: read now, since a later stall on a loaded machine may
-        # (rightly) re-anchor at wherever the arm has moved to by then
+        start = probe.node.create_client(Trigger, '/controller_node/start')
+        answer = start.call_async(Trigger.Request())
+        probe.spin_until(answer.done, 10.0, 'the answer of ~/start')
+        assert answer.result().success, answer.result().message
+        assert node.loop.mode == 'tracking'
+        # the run asked for starts from the restarted mock's pose
         resumed_from = node.loop.trajectory.sample(0).position_m
         probe.spin_until(lambda: half_a_second_of_motion(restarted), 10.0,
                          '0.5 s of tracking the restarted mock')
@@ -529,7 +542,7 @@ def test_mock_killed_and_restarted_the_controller_resumes_without_a_jump(ros, ca
     finally:
         mock.send_signal(signal.SIGINT)
         mock.wait(timeout=10)
-    campaign('mock killed and restarted at another pose', 1, 'stale reported, then resume '
-             'from the new pose without a jump', f'stale_input, zeros, re-anchored at the '
-             f'new pose; first command {resumed[0]:.4f} rad/s as at a fresh start '
-             f'({first_run[0]:.4f})')
+    campaign('mock killed and restarted at another pose', 1, 'stale reported, halted until '
+             '~/start, then from the new pose without a jump', f'stale_input, zeros, '
+             f'~/start re-anchored at the new pose; first command {resumed[0]:.4f} rad/s as '
+             f'at a fresh start ({first_run[0]:.4f})')

@@ -124,9 +124,10 @@ def test_the_demo_runs_with_joint_commands(demo_run):
 
 # --- demos interfered with ----------------------------------------------------------------
 
-def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
+def test_the_task_pauses_and_resumes_on_its_path_when_the_joint_states_stop(tmp_path):
     # the mock frozen for 0.4 s, 2 s into tracking (as when this machine stalls): the
-    # controller stops on stale input and waits; the demo, as operator, starts it again
+    # controller pauses the task on stale input and resumes it on the same path once the
+    # joint states are back; nobody starts it again
     pids, freezes = [], []
 
     def freeze():
@@ -142,15 +143,16 @@ def test_the_demo_starts_again_after_the_joint_states_stopped(tmp_path):
             freezes[0].start()
     result = run_demo(None, 5.0, str(tmp_path / 'bag'), {'qp_time_limit': 0.0}, log=log)
     freezes[0].join()
-    # (a stall of this machine's own may have added a restart)
-    assert result['restarts'] >= 1 and result['runs'] == result['restarts'] + 1
-    assert result['duration_s'] >= 5.0
+    assert result['restarts'] == 0 and result['runs'] == 1
+    assert result['duration_s'] >= 5.0 + 0.2            # the 5 s path, and the pause
     assert result['max_constraint_error_mm'] <= 0.2
+    # the arm coasted on its last command until the mock's command timeout: within the
+    # path tolerance of where the task stood, and caught up since
+    assert result['max_abs_error_after_settle_mm'] <= 5.0
     assert result['joint_limit_violations'] == 0 and result['speed_limit_violations'] == 0
-    # replay takes the first run only, and says so: replayed against the first run's
-    # path and plane, the second would differ by the whole command
+    # the replay rebuilds the pause (the task clock stood still, the loop's did not)
     replay = replay_bag(tmp_path / 'bag')
-    assert replay['runs'] == result['runs'] and replay['runs_replayed'] == 1
+    assert replay['runs'] == replay['runs_replayed'] == 1
     assert replay['max_abs_difference_rad_s'] < 1e-6 < replay['max_abs_recorded_rad_s']
 
 

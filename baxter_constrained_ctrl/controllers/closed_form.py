@@ -73,8 +73,7 @@ class ClosedFormController:
         command = self.raw_command(evaluation, t)
         if command.status is not Status.SOLVED:
             return command
-        command = self.limits.limit(command.theta_dot, evaluation.q, self.dt_s)
-        return self.limits.limit_change(command, previous, self.dt_s)
+        return self.limits.limit(command.theta_dot, evaluation.q, self.dt_s, previous=previous)
 
 
 def fallback_command(fallback: 'ClosedFormController', evaluation: Evaluation, t: float,
@@ -83,6 +82,5 @@ def fallback_command(fallback: 'ClosedFormController', evaluation: Evaluation, t
     command = fallback.raw_command(evaluation, t)
     if command.status is Status.SINGULAR:
         return command
-    command = fallback.limits.limit(command.theta_dot, evaluation.q, fallback.dt_s,
-                                    Status.FALLBACK, reason)
-    return fallback.limits.limit_change(command, previous, fallback.dt_s)
+    return fallback.limits.limit(command.theta_dot, evaluation.q, fallback.dt_s,
+                                 Status.FALLBACK, reason, previous)

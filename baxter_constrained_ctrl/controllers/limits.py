@@ -157,9 +157,22 @@ class JointLimits:
         return scale_into_limits(theta_dot, q, dt_s, self.speed, self.lower, self.upper)
 
     def limit(self, theta_dot: np.ndarray, q: np.ndarray, dt_s: float,
-              status: Status = Status.SOLVED, detail: str = '') -> Command:
-        """Return `limit` of ``theta_dot`` at ``q`` against these limits."""
-        return limit(theta_dot, q, dt_s, self.speed, self.lower, self.upper, status, detail)
+              status: Status = Status.SOLVED, detail: str = '',
+              previous: np.ndarray | None = None) -> Command:
+        """
+        Return ``theta_dot`` scaled into the speed and angle limits at ``q`` (`limit`).
+
+        With ``previous`` (the command before) and an acceleration limit, the command is
+        then moved from ``previous`` by at most ``a T`` (`limit_change`) and, if that left
+        the speed or angle box at ``q`` (the box moved with the pose), scaled into it
+        again: an angle limit wins over the acceleration limit.
+        """
+        command = limit(theta_dot, q, dt_s, self.speed, self.lower, self.upper, status, detail)
+        moved = self.limit_change(command, previous, dt_s)
+        if moved is command:
+            return command
+        return limit(moved.theta_dot, q, dt_s, self.speed, self.lower, self.upper,
+                     moved.status, moved.detail)
 
     def limit_change(self, command: Command, previous: np.ndarray | None,
                      dt_s: float) -> Command:

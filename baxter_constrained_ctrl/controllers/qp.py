@@ -237,7 +237,7 @@ class QPController:
         if theta_dot_p is not None:
             theta_dot += p
         # OSQP meets the box to its tolerance; one uniform factor makes it exact.
-        return self.limits.limit_change(self.limits.limit(theta_dot, q, T), previous, T)
+        return self.limits.limit(theta_dot, q, T, previous=previous)
 
     def _regularisation(self, N: np.ndarray, g: np.ndarray, t: float) -> float:
         r"""

@@ -83,8 +83,7 @@ class ControllerNode(Node):
         """(period [s], callback): what runs every so often beside the periods."""
         try:
             values = declare_all(self, CONTROLLER_PARAMETERS)
-            with preparing_kernels(self.get_logger()):      # compiled or loaded, and how long
-                self.loop = ControlLoop(ControllerConfig(values), live=True)
+            self.loop = ControlLoop(ControllerConfig(values), live=True, warm=False)
         except (ParameterException, BaxterCtrlError) as exc:
             raise StartupError(str(exc)) from None
         config = self.loop.config
@@ -118,6 +117,8 @@ class ControllerNode(Node):
         self._desired_msg.header.frame_id = self._actual_msg.header.frame_id = BASE_FRAME
         self._metrics_msg, self._metrics_names = JointState(), ()
         self.busy_s = 0.0                  # how long the last period took, publishing included
+        with preparing_kernels(self.get_logger()):   # compiled or loaded, and how long
+            self.loop.warm_up()
         if own_timer:                      # last: everything is in the housekeeping by now
             self.timer = self.create_timer(self.period_s, self._on_timer)
             for period_s, callback in self.housekeeping:

@@ -63,8 +63,13 @@ class Run:
 class ControlLoop:
     """One controller, one trajectory, the latest valid joint state, and the watchdog."""
 
-    def __init__(self, config: ControllerConfig, live: bool = False) -> None:
-        """``live``: on the wall clock, with time-limited solves (``qp_time_limit``)."""
+    def __init__(self, config: ControllerConfig, live: bool = False, warm: bool = True) -> None:
+        """
+        Check ``config`` and build the loop; ``warm``: run the compiled kernels once now.
+
+        ``live``: on the wall clock, with time-limited solves (``qp_time_limit``). Without
+        ``warm`` the caller calls `warm_up` before the first period.
+        """
         self.config = config
         self.live = live
         self.fallbacks = 0
@@ -76,11 +81,16 @@ class ControlLoop:
         # the trajectory is built at every start: a file that cannot give one (missing,
         # unreadable, no waypoints) is refused now, not at the first period
         build_trajectory(config, np.zeros(3))
-        warm_up(config, self.system)
+        if warm:
+            self.warm_up()
         self.gate = InputGate(self.joints, self.system.arm, config.joint_state_timeout)
         self.supervisor = Supervisor(config.autostart, config.resume_timeout)
         self._history = CommandHistory.for_config(config)   # what the arm executes (11)
         self._run: Run | None = None
+
+    def warm_up(self) -> None:
+        """Run every compiled kernel once: loaded from the cache, or compiled (`warm_up`)."""
+        warm_up(self.config, self.system)
 
     # --- input -------------------------------------------------------------------------
     def on_joint_state(self, names: Sequence[str], positions: Sequence[float],

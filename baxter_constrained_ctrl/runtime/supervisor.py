@@ -6,8 +6,9 @@ invalid input, a singular pose, a non-finite command) *pauses* the task: its clo
 When the fault has cleared, within ``resume_timeout`` of the pause and with the arm within
 ``path_tolerance`` of where the task stood, it resumes on the same path; otherwise the
 loop halts (idle) with the reason held as a fault until an explicit start. The robot
-disabled or e-stopped, or another node commanding the arm, halts at once and only an
-explicit start resumes, whatever ``autostart`` says. ``autostart`` starts the first run
+disabled or e-stopped, or another node commanding the arm, stops a run at once (idle, its
+fault reported while it lasts) and only an explicit start resumes, whatever
+``autostart`` says. ``autostart`` starts the first run
 only: no task restarts from its beginning by itself.
 """
 
@@ -63,8 +64,7 @@ class Supervisor:
                               stale_fault) if f is not None]
         held = self.robot_fault or self.commander_fault
         if held is not None and self.mode in (Mode.TRACKING, Mode.PAUSED):
-            self.halt(Fault(held.name, f'{held.message}; tracking stopped: call ~/start '
-                                       'when the robot is ready'))
+            self.stop()                               # idle; the fault says why meanwhile
         elif faults and self.mode == Mode.TRACKING:
             self.pause(now_s)
         if self.mode == Mode.PAUSED and now_s - self.paused_s > self.resume_timeout_s:
@@ -72,8 +72,8 @@ class Supervisor:
             self.halt(Fault(why.name, f'paused for more than resume_timeout '
                                       f'{self.resume_timeout_s:g} s ({why.message}); the task '
                                       'does not resume by itself: call ~/start'))
-        if self.latched is not None and self.latched not in faults:
-            faults.append(self.latched)
+        if self.latched is not None and self.latched.name not in {f.name for f in faults}:
+            faults.append(self.latched)               # the cause, while it is not there
         return faults
 
     def may_autostart(self, faults: Sequence[Fault]) -> bool:
