@@ -51,6 +51,7 @@ controller_node:
     lock_memory: false              # mlockall (README, real-time scheduling)
     cpu_affinity: ''                # CPUs of the control thread, e.g. '1'; '' = any
     joint_state_timeout: 0.1
+    max_clock_offset: 0.1           # a stamp further than this from our clock is refused [s]
     autostart: true                 # start the first run on the first joint state
     resume_timeout: 1.0             # a paused run resumes by itself within this long [s]
     path_tolerance: 0.005           # ... with the tool this close to its path [m]

@@ -121,5 +121,13 @@ class Probe:
         return {v.value for s in self.diagnostics[since:] for v in s.values
                 if v.key == 'faults'} - {''}
 
+    def last_faults(self):
+        """Return the fault names of the controller's last diagnostic (a set)."""
+        for status in reversed(self.diagnostics):
+            for v in status.values:
+                if v.key == 'faults':
+                    return set(filter(None, v.value.split(',')))
+        return set()
+
     def modes(self, since=0):
         return [v.value for s in self.diagnostics[since:] for v in s.values if v.key == 'mode']

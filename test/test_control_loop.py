@@ -198,3 +198,35 @@ def test_no_command_changes_by_more_than_a_t_through_run_time_changes(loop_facto
         q = q + out.theta_dot * PERIOD
     assert largest <= 4.0 * PERIOD * (1 + 1e-6)
     assert largest > 0.9 * 4.0 * PERIOD                 # the limit was what held it
+
+
+def test_a_stamp_far_from_the_clock_is_refused_and_never_locks_the_gate(loop_factory):
+    loop = loop_factory(autostart=True)
+    feed(loop, THETA0, 0.0, 3)
+    fault = loop.on_joint_state(loop.joints, THETA0, int(2.1e18), 0.03, 2.1e9)   # in 2036
+    assert fault.name is FaultName.CLOCK_OFFSET and 'in the future' in fault.message
+    fault = loop.on_joint_state(loop.joints, THETA0, int(0.04e9), 0.5, 0.04)     # 0.46 s old
+    assert fault.name is FaultName.CLOCK_OFFSET and 'in the past' in fault.message
+    assert 'max_clock_offset 0.1 s' in fault.message
+    # later states, on time, are taken: the future one never became the newest stamp
+    out = feed(loop, THETA0, 0.6, 3)
+    assert loop.mode is Mode.TRACKING and not out[-1].faults
+
+
+def test_a_second_joint_state_publisher_pauses_and_a_new_sender_halts(loop_factory):
+    loop = loop_factory(autostart=True, trajectory='hold')
+    robot, other = ('/robot', b'\x01' * 16), ('/rosbag_player', b'\x02' * 16)
+    loop.set_joint_state_publishers([robot])
+    feed(loop, THETA0, 0.0, 3)
+    loop.set_joint_state_publishers([robot, other])
+    out = feed(loop, THETA0, 0.03, 2)[-1]
+    assert loop.mode is Mode.PAUSED and np.all(out.theta_dot == 0.0)
+    named = [f for f in out.faults if f.name is FaultName.MULTIPLE_JOINT_STATE_PUBLISHERS]
+    assert named and '/robot' in named[0].message and '/rosbag_player' in named[0].message
+    assert 'cannot start' in loop.start(0.05)
+    loop.set_joint_state_publishers([robot])          # the other one went: resumes
+    assert not feed(loop, THETA0, 0.06, 2)[-1].faults and loop.mode is Mode.TRACKING
+    loop.set_joint_state_publishers([other])          # a new sender while tracking: halt
+    out = feed(loop, THETA0, 0.09, 2)[-1]
+    assert loop.mode is Mode.IDLE and 'sender changed from /robot to /rosbag_player' in \
+        ' '.join(f.message for f in out.faults)

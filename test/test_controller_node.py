@@ -28,6 +28,7 @@ from helpers import node_refuses, THETA0
 import numpy as np
 import pytest
 from rcl_interfaces.srv import SetParameters
+import rclpy
 from rclpy.parameter import Parameter
 from ros_probe import ARM
 from sensor_msgs.msg import JointState
@@ -107,12 +108,24 @@ def bad_inputs():
             probe.publish(q)
         return publish
 
-    def raw(n, p, stamp=None):
-        return lambda probe: probe.publish(names=n, positions=p, stamp=stamp)
+    def raw(n, p, stamp_s=None):
+        # stamp_s: one stamp for a burst of bad states, this many seconds from the time of
+        # the burst's first (None: now)
+        first = [0, -1.0]                  # the burst's first time [ns], the last call [s]
+
+        def publish(probe):
+            stamp = None
+            if stamp_s is not None:
+                if time.monotonic() - first[1] > 0.1:
+                    first[0] = probe.node.get_clock().now().nanoseconds
+                first[1] = time.monotonic()
+                at_ns = first[0] + int(stamp_s * 1e9)
+                stamp = Time(sec=at_ns // 10 ** 9, nanosec=at_ns % 10 ** 9)
+            probe.publish(names=n, positions=p, stamp=stamp)
+        return publish
     left_only = [n for n in names if not n.startswith('right_')]
     missing = [n for n in names if n != 'right_e1']
     duplicated = names + ['right_s0']
-    past = Time(sec=1, nanosec=0)
     return [
         ('NaN position', 'non-finite', with_arm_value(math.nan)),
         ('Inf position', 'non-finite', with_arm_value(math.inf)),
@@ -125,7 +138,11 @@ def bad_inputs():
         ('positions outside the joint limits', 'outside the joint limits',
          with_arm_value(3.5)),
         ('timestamp going backwards', 'went backwards',
-         raw(names, good_positions(names), past)),
+         raw(names, good_positions(names), -0.05)),
+        ('stamped long ago (a clock behind)', 'in the past of this node',
+         raw(names, good_positions(names), -2.0)),
+        ('stamped ten years ahead (a clock ahead)', 'in the future of this node',
+         raw(names, good_positions(names), 3.0e8)),
         ('joint state of the left arm only', 'missing arm joints',
          raw(left_only, good_positions(left_only))),
     ]
@@ -149,8 +166,8 @@ def test_bad_joint_states_give_zero_commands_a_diagnostic_and_recovery(
         assert during and all(np.all(c == 0.0) for c in during), name
         messages = [s.message for s in probe.diagnostics[diagnostics_before:]]
         assert any(message in m for m in messages), (name, messages[-3:])
-        assert 'invalid_input' in probe.faults(diagnostics_before) or \
-            'stale_input' in probe.faults(diagnostics_before)
+        assert probe.faults(diagnostics_before) & {'invalid_input', 'stale_input',
+                                                   'clock_offset'}
         # recovered: still moving 0.3 s after the last bad state
         probe.spin_until(lambda: probe.moving_since(bad_until + 0.3), 10.0,
                          f'a non-zero command 0.3 s after {name}', probe.publish)
@@ -369,6 +386,31 @@ def test_two_controllers_on_one_arm_both_halt_and_name_the_nodes(ros):
     assert late and all(np.all(c == 0) for c in late)
 
 
+def test_a_second_joint_state_publisher_halts_with_both_names_and_clears(ros):
+    make, probe, context, executor = ros
+    node = make(controller='closed_form', trajectory='hold')
+    probe.spin_until(lambda: node.loop.mode == 'tracking', 10.0, 'tracking', probe.publish)
+    player = rclpy.create_node('bag_player', context=context)      # e.g. a bag replayed
+    player.create_publisher(JointState, '/robot/joint_states', 10)
+    executor.add_node(player)
+    try:
+        probe.spin_until(lambda: 'multiple_joint_state_publishers' in probe.last_faults(),
+                         10.0, 'the fault multiple_joint_state_publishers', probe.publish)
+        status = [s.message for s in probe.diagnostics
+                  if 'multiple_joint_state_publishers' in s.message][-1]
+        assert '/bag_player' in status and '/probe' in status and 'one robot' in status
+        assert node.loop.mode == 'paused'
+        halted = time.monotonic()
+        probe.spin(0.3, probe.publish)              # observed for 0.3 s: zero commands
+        assert all(np.all(c == 0) for c in probe.commands_between(halted + MARGIN_S,
+                                                                  time.monotonic()))
+    finally:
+        executor.remove_node(player)
+        player.destroy_node()
+    probe.spin_until(lambda: node.loop.mode == 'tracking' and not probe.last_faults(), 10.0,
+                     'tracking again once one publisher remains', probe.publish)
+
+
 def test_the_production_housekeeping_halts_beside_another_commander(ros):
     make, probe, context, executor = ros
     # as main() runs it: the graph check between the periods (QuietTasks), not on a timer
@@ -376,7 +418,8 @@ def test_the_production_housekeeping_halts_beside_another_commander(ros):
         Parameter('controller', value='closed_form')])
     executor.add_node(node)
     assert [(period, callback.__name__) for period, callback in node.housekeeping] == [
-        (0.5, '_publish_markers'), (0.5, '_check_other_commanders')]
+        (0.5, '_publish_markers'), (0.5, '_check_other_commanders'),
+        (0.5, '_check_joint_state_sources')]
     tasks = QuietTasks(node.housekeeping)
     periods = []
 

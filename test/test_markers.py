@@ -62,11 +62,14 @@ def test_markers_and_robot_description_over_dds(ros):
         return max((len(m.points) for a in arrays for m in a.markers if m.ns == name),
                    default=0)
     # 2 Hz: three arrays, and both paths at their bound of 30 points, then one array more
+
+    def hold():                                    # the arm held at THETA0
+        probe.publish(THETA0)
     probe.spin_until(lambda: descriptions and len(arrays) >= 3 and longest('desired_path')
                      == longest('followed_path') == 30, 10.0, 'three marker arrays with '
-                     'both paths at 30 points', probe.publish)
+                     'both paths at 30 points', hold)
     count = len(arrays)
-    probe.spin_until(lambda: len(arrays) > count, 10.0, 'the next marker array', probe.publish)
+    probe.spin_until(lambda: len(arrays) > count, 10.0, 'the next marker array', hold)
     assert node.loop.mode == 'tracking'
     assert [d.data for d in descriptions] == [urdf_path().read_text()]
     assert len(arrays) >= 3                        # 2 Hz

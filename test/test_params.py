@@ -40,11 +40,26 @@ def write(tmp_path, text):
     ('tool_offset: [0.0, 0.0]', 'tool_offset must have 3 entries, got 2'),
     ('qp_max_iter: 2.5', 'qp_max_iter must be an integer'),
     ('autostart: 1', 'autostart must be true or false'),
+    # the closed form's stability bound at the rate: e(k+1) = (1 - kp T) e(k)
+    ('kp: 250.0', r'kp T must be < 1 .* got kp 250 1/s at rate_hz 100: at most 100 1/s'),
+    ('kp: 100.0', 'kp T must be < 1'),
 ])
 def test_bad_values_in_yaml_are_refused_with_the_reason(tmp_path, body, message):
     path = write(tmp_path, f'controller_node:\n  ros__parameters:\n    {body}\n')
     with pytest.raises(InvalidParameter, match=message):
         load_config(path)
+
+
+def test_kp_is_bounded_by_the_rate_and_the_closed_form_converges_below_it():
+    assert load_config(None, {'kp': 250.0, 'rate_hz': 500.0}).kp == 250.0   # kp T = 0.5
+    with pytest.raises(InvalidParameter, match='kp T must be < 1'):
+        load_config(None, {'kp': 250.0})
+
+
+def test_paper_yaml_keeps_the_papers_method():
+    config = load_config(config_path('paper'))
+    assert config.max_joint_acceleration == 0.0 and config.error_time_constant == 0.0
+    assert config.constraint_anchor == 'body' and config.self_motion_speed == 0.0
 
 
 def test_file_problems_name_the_file(tmp_path):

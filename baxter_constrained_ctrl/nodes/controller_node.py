@@ -109,6 +109,7 @@ class ControllerNode(Node):
         self.create_service(Trigger, START_SERVICE, self._on_start)
         self.create_service(Trigger, STOP_SERVICE, self._on_stop)
         self.housekeeping.append((COMMANDER_CHECK_PERIOD_S, self._check_other_commanders))
+        self.housekeeping.append((COMMANDER_CHECK_PERIOD_S, self._check_joint_state_sources))
         self.period_s = 1.0 / config.rate_hz
         self._timer_origin = time.monotonic()
         self._periods = 0
@@ -132,11 +133,11 @@ class ControllerNode(Node):
         received = time.monotonic()
         stamp = stamp_ns(msg.header.stamp)
         # how long ago the arm was there: the stamp against this node's clock (the same
-        # clock on one machine, NTP-synchronised against a robot), never negative
-        transport = min(max((self.get_clock().now().nanoseconds - stamp) * 1e-9, 0.0),
-                        self.loop.config.joint_state_timeout)
+        # clock on one machine, NTP-synchronised against a robot); the gate refuses a stamp
+        # further than max_clock_offset from it, in the past or the future
+        age = (self.get_clock().now().nanoseconds - stamp) * 1e-9
         fault = self.loop.on_joint_state(msg.name, msg.position, stamp, received,
-                                         received - transport)
+                                         received - age)
         if fault is not None:
             self.get_logger().warn(f'joint state refused: {fault.message}',
                                    throttle_duration_sec=1.0)
@@ -149,6 +150,13 @@ class ControllerNode(Node):
         if len(publishers) > 1:
             others = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in publishers]
         self.loop.set_other_commanders(others)
+
+    def _check_joint_state_sources(self) -> None:
+        """One robot per controller: halt while more than one node publishes joint states."""
+        publishers = self.get_publishers_info_by_topic(self.loop.config.joint_state_topic)
+        self.loop.set_joint_state_publishers([
+            (f'{i.node_namespace.rstrip("/")}/{i.node_name}', bytes(i.endpoint_gid))
+            for i in publishers])
 
     def _on_timer(self) -> None:
         called = time.monotonic()
@@ -213,6 +221,7 @@ class ControllerNode(Node):
 
     def _check_parameters(self, parameters) -> SetParametersResult:
         """Accept or refuse a set of parameter changes, with the reason (no side effects)."""
+        changes = {}
         for parameter in parameters:
             spec = SPECS.get(parameter.name)
             if spec is None:
@@ -221,16 +230,21 @@ class ControllerNode(Node):
                 return SetParametersResult(
                     successful=False,
                     reason=f'{parameter.name} is read at start-up; restart the node to change it')
-            if parameter.name in BETWEEN_RUNS and self.loop.mode == Mode.TRACKING:
+            mid_run = self.loop.mode in (Mode.TRACKING, Mode.PAUSED)
+            if parameter.name in BETWEEN_RUNS and mid_run:
                 return SetParametersResult(
                     successful=False, reason=f'{parameter.name} changes only between runs; '
                     'call ~/stop first (it takes effect at the next ~/start)')
             try:
-                value = validate(parameter.name, parameter.value, SPECS)
-                if parameter.name == 'controller' and value == 'sqp':
+                changes[parameter.name] = validate(parameter.name, parameter.value, SPECS)
+                if parameter.name == 'controller' and changes['controller'] == 'sqp':
                     raise BaxterCtrlError('controller sqp is an offline reference only')
             except BaxterCtrlError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
+        try:                               # the rules between parameters (kp T < 1, ...)
+            self.loop.config.with_values(**changes)
+        except BaxterCtrlError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters) -> None:

@@ -132,6 +132,9 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        "(sched_setaffinity); '' = any"),
     _S('joint_state_timeout', 0.1, 'joint states older than this are stale: zero command [s]',
        lo=0.0, hi=10.0, positive=True),
+    _S('max_clock_offset', 0.1, "a joint state stamped further than this from the node's "
+       'clock, in the past (an old state, a robot clock behind) or the future, is refused '
+       'with fault clock_offset, never predicted over [s]', lo=0.0, hi=10.0, positive=True),
     _S('autostart', True, 'start the first run as soon as the first valid joint state '
        'arrives (only the first: a task never restarts from its beginning by itself)'),
     _S('resume_timeout', 1.0, 'a run paused by a halt (stale or invalid input, a singular '
@@ -159,6 +162,13 @@ class ControllerConfig:
         merged = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
         for name, value in self.values.items():
             merged[name] = validate(name, value, SPECS)
+        if merged['kp'] / merged['rate_hz'] >= 1.0:
+            # e(k+1) = (1 - K_p T) e(k): beyond 1 the error overshoots every period, beyond 2
+            # it grows (the closed form's stability bound at this rate)
+            raise InvalidParameter(
+                f"kp T must be < 1 (the closed form's error e(k+1) = (1 - kp T) e(k) "
+                f"overshoots beyond it, diverges beyond 2), got kp {merged['kp']:g} 1/s at "
+                f"rate_hz {merged['rate_hz']:g}: at most {merged['rate_hz']:g} 1/s here")
         if merged['constraint_kp'] / merged['rate_hz'] >= 1.0:
             raise InvalidParameter(
                 'constraint_kp T must be < 1 (section 9), got constraint_kp '

@@ -83,7 +83,8 @@ class ControlLoop:
         build_trajectory(config, np.zeros(3))
         if warm:
             self.warm_up()
-        self.gate = InputGate(self.joints, self.system.arm, config.joint_state_timeout)
+        self.gate = InputGate(self.joints, self.system.arm, config.joint_state_timeout,
+                              config.max_clock_offset)
         self.supervisor = Supervisor(config.autostart, config.resume_timeout)
         self._history = CommandHistory.for_config(config)   # what the arm executes (11)
         self._run: Run | None = None
@@ -148,6 +149,15 @@ class ControlLoop:
         period halts with fault ``other_commander``, and tracking resumes only by `start`.
         """
         self.supervisor.set_other_commanders(nodes)
+
+    def set_joint_state_publishers(self, publishers: Sequence[tuple[str, bytes]]) -> None:
+        """
+        Name the publishers of the joint-state topic: ``(node name, endpoint id)`` each.
+
+        More than one pauses the run with fault ``multiple_joint_state_publishers`` until
+        one remains; another sender than the run's halts it until `start`.
+        """
+        self.supervisor.set_joint_state_publishers(publishers)
 
     def update(self, **changes) -> None:
         """

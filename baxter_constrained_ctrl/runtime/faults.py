@@ -41,6 +41,8 @@ class FaultName(StrEnum):
     SPEED_SCALED = 'speed_scaled'            # the command was scaled into the speed limits
     NEAR_JOINT_LIMIT = 'near_joint_limit'    # a joint near (or scaled at) an angle limit
     NEAR_SINGULARITY = 'near_singularity'    # J_C or J_er near singular: halted
+    CLOCK_OFFSET = 'clock_offset'            # a stamp too far from the node's clock
+    MULTIPLE_JOINT_STATE_PUBLISHERS = 'multiple_joint_state_publishers'   # not one robot
 
     @property
     def is_error(self) -> bool:
@@ -50,7 +52,8 @@ class FaultName(StrEnum):
 
 ERROR_FAULTS = frozenset({FaultName.STALE_INPUT, FaultName.INVALID_INPUT,
                           FaultName.ROBOT_DISABLED, FaultName.START_FAILED,
-                          FaultName.OTHER_COMMANDER})
+                          FaultName.OTHER_COMMANDER, FaultName.CLOCK_OFFSET,
+                          FaultName.MULTIPLE_JOINT_STATE_PUBLISHERS})
 """Faults reported at error level in /diagnostics; the others are warnings."""
 
 

@@ -3,8 +3,11 @@ The live loop's input gate: which joint state the next period may use, and how o
 
 A joint state is kept only if it names every arm joint once, with finite angles within
 the limits (less `ANGLE_INPUT_TOL_RAD`), and its stamp does not go backwards; otherwise it
-is refused with the reason (fault ``invalid_input``) and the last good one stays. A kept
-state older than ``joint_state_timeout`` is stale.
+is refused with the reason (fault ``invalid_input``) and the last good one stays; one
+stamped further than ``max_clock_offset`` from the loop's clock, in the past or in the
+future, is refused with fault ``clock_offset`` (it never becomes the newest stamp, so a
+state from the future cannot lock the gate). A kept state older than
+``joint_state_timeout`` is stale.
 """
 
 from __future__ import annotations
@@ -35,10 +38,12 @@ class JointInput:
 class InputGate:
     """The latest valid joint state of the arm's ``joints``, and the refusal of the last one."""
 
-    def __init__(self, joints: Sequence[str], arm: ArmModel, timeout_s: float) -> None:
+    def __init__(self, joints: Sequence[str], arm: ArmModel, timeout_s: float,
+                 max_clock_offset_s: float = math.inf) -> None:
         self.joints = tuple(joints)
         self.arm = arm
         self.timeout_s = timeout_s
+        self.max_clock_offset_s = max_clock_offset_s
         self.latest: JointInput | None = None
         self.fault: Fault | None = None            # why the last joint state was refused
         self._last_stamp_ns: int | None = None
@@ -49,13 +54,23 @@ class InputGate:
         """
         Check and keep a joint state (header stamp [ns]); return the fault if refused.
 
-        ``now_s`` is when it arrived, ``measured_s`` when the arm was there (both on the
-        loop's clock [s]; default: ``now_s``, an input without transport delay).
+        ``now_s`` is when it arrived, ``measured_s`` when the arm was there by its stamp
+        (both on the loop's clock [s]; default: ``now_s``, an input without transport
+        delay).
         """
+        measured_s = now_s if measured_s is None else measured_s
+        offset_s = now_s - measured_s
+        if not abs(offset_s) <= self.max_clock_offset_s:
+            side = 'past' if offset_s > 0 else 'future'
+            self.fault = Fault(FaultName.CLOCK_OFFSET, (
+                f"joint state stamped {abs(offset_s):.3f} s in the {side} of this node's "
+                f'clock (more than max_clock_offset {self.max_clock_offset_s:g} s): the '
+                "robot's and this computer's clocks disagree (synchronise them, NTP), or "
+                'the state is that old'))
+            return self.fault
         self.fault, q = self._check(list(names), positions, stamp_ns)
         if self.fault is None:
-            self.latest = JointInput(q, stamp_ns, now_s, now_s if measured_s is None
-                                     else min(measured_s, now_s))
+            self.latest = JointInput(q, stamp_ns, now_s, min(measured_s, now_s))
             self._last_stamp_ns = stamp_ns
         return self.fault
 

@@ -32,6 +32,8 @@ class Supervisor:
         self.latched: Fault | None = None  # why it halted; held until an explicit start
         self.paused_s: float | None = None     # when the current pause began
         self.paused_total_s = 0.0          # how long the run's task clock stood still
+        self.sources_fault: Fault | None = None    # more than one joint-state publisher
+        self._source: tuple[str, bytes] | None = None   # the one, by name and endpoint id
 
     def set_robot_ready(self, ready: bool, reason: str = '') -> None:
         """Say whether the robot may be commanded (its enable state); ``reason`` why not."""
@@ -44,12 +46,37 @@ class Supervisor:
             FaultName.OTHER_COMMANDER, f'another node publishes on the command topic: '
             f'{", ".join(nodes)}; one controller per arm') if nodes else None
 
+    def set_joint_state_publishers(self, publishers: Sequence[tuple[str, bytes]]) -> None:
+        """
+        Name the publishers of the joint states: ``(node, endpoint id)`` each.
+
+        Two or more: fault ``multiple_joint_state_publishers`` naming them (a pause of a
+        run, cleared when one remains). One that is not the one before while a run is on:
+        the run halts until an explicit start (another robot, or another stand-in).
+        """
+        names = sorted(name for name, _ in publishers)
+        self.sources_fault = Fault(
+            FaultName.MULTIPLE_JOINT_STATE_PUBLISHERS, f'{len(publishers)} nodes publish the '
+            f'joint states: {", ".join(names)}; exactly one robot per controller'
+        ) if len(publishers) > 1 else None
+        if len(publishers) != 1:
+            return
+        source = publishers[0]
+        if self._source is not None and source[1] != self._source[1] and \
+                self.mode in (Mode.TRACKING, Mode.PAUSED):
+            self.halt(Fault(FaultName.MULTIPLE_JOINT_STATE_PUBLISHERS, (
+                f"the joint states' sender changed from {self._source[0]} to {source[0]}: "
+                'the run stopped; call ~/start')))
+        self._source = source
+
     def start_refusal(self) -> str:
         """Return why tracking may not start now, or ''."""
         if self.robot_fault is not None:
             return f'robot not ready: {self.robot_fault.message}'
         if self.commander_fault is not None:
             return f'cannot start: {self.commander_fault.message}'
+        if self.sources_fault is not None:
+            return f'cannot start: {self.sources_fault.message}'
         return ''
 
     def review(self, input_fault: Fault | None, stale_fault: Fault | None,
@@ -60,8 +87,8 @@ class Supervisor:
         A held fault (robot not ready, another commander) halts a run at once; a fault of
         the input pauses it; a pause longer than ``resume_timeout`` halts it.
         """
-        faults = [f for f in (input_fault, self.robot_fault, self.commander_fault,
-                              stale_fault) if f is not None]
+        faults = [f for f in (input_fault, self.sources_fault, self.robot_fault,
+                              self.commander_fault, stale_fault) if f is not None]
         held = self.robot_fault or self.commander_fault
         if held is not None and self.mode in (Mode.TRACKING, Mode.PAUSED):
             self.stop()                               # idle; the fault says why meanwhile
