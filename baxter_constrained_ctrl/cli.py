@@ -190,7 +190,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if args.json:
         _write_json(result, args.json)
     print(_analysis_summary(result))
-    return 0 if result['complete'] else 1
+    if result['failed']:
+        print(f"FAILED: {'; '.join(result['failed'])}")
+    return 0 if result['complete'] and not result['failed'] else 1
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -210,7 +212,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
               'joint states); the first one was replayed')
     if not result['complete']:
         print(f"WARNING: bag incomplete, replayed what could be read: {result['read_error']}")
-    return 0 if result['complete'] else 1
+    if result['commands_not_recorded']:
+        print(f"FAILED: {result['commands_not_recorded']} periods' commands (by the metrics) "
+              'are not among the recorded command messages: the arm was sent something else')
+    return 0 if result['complete'] and not result['commands_not_recorded'] else 1
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -274,7 +279,9 @@ def _analysis_summary(r: dict) -> str:
         f"max |n.v_C| = {r['max_constraint_velocity_mm_s']:.3e} mm/s (joint velocities), "
         f"{r['max_constraint_velocity_fd_mm_s']:.3e} mm/s (position differences)",
         f"joint-limit violations {r['joint_limit_violations']}, speed-limit violations "
-        f"{r['speed_limit_violations']}, QP fallbacks {r['fallbacks']}",
+        f"{r['speed_limit_violations']}, non-finite commands {r['non_finite_commands']}, "
+        f"acceleration violations {r['acceleration_violations']}, QP fallbacks "
+        f"{r['fallbacks']}",
     ]
     if st['median'] is not None:
         lines.append(f"step time {st['median']:.3f} / {st['p99']:.3f} / {st['max']:.3f} ms "

@@ -12,9 +12,9 @@ import shutil
 
 from baxter_constrained_ctrl import cli
 from baxter_constrained_ctrl.bagtools.analysis import (_command_velocities, analyze_bag,
-                                                       run_starts, RunData)
-from baxter_constrained_ctrl.bagtools.bagio import (BagWriter, joint_state, point_stamped,
-                                                    read_bag, TYPESTORE)
+                                                       run_config, run_starts, RunData)
+from baxter_constrained_ctrl.bagtools.bagio import (BagWriter, float64_array, joint_state,
+                                                    point_stamped, read_bag, TYPESTORE)
 from baxter_constrained_ctrl.bagtools.recording import write_parameters, write_simulation_bag
 from baxter_constrained_ctrl.bagtools.replay import replay_bag
 from baxter_constrained_ctrl.errors import BagError
@@ -117,7 +117,9 @@ def rewrite(source, target, change=None, topics=None, parameters=True):
             for topic_, msg_, t_ in (change(topic, msg, t) if change else [(topic, msg, t)]):
                 writer.write_message(topic_, t_, msg_)
     if parameters:
-        shutil.copy(Path(source) / 'parameters.yaml', Path(target) / 'parameters.yaml')
+        for name in ('parameters.yaml', 'bag_info.yaml'):
+            if (Path(source) / name).is_file():
+                shutil.copy(Path(source) / name, Path(target) / name)
     return target
 
 
@@ -278,3 +280,45 @@ def test_runs_are_found_where_the_trajectory_time_goes_back():
     # recorded before the start state was: the run's first period's own state
     old = [(k * 10 * ms, {'t_s': 0.02 + k * 0.01}) for k in range(3)]
     assert run_starts(RunData(states, [], [], old, [])) == [(0, 0)]
+
+
+# --- what the arm was sent: every command checked -----------------------------------------
+
+@pytest.mark.parametrize('what, replace, key', [
+    ('all NaN', lambda k, data: np.full(7, np.nan), 'non_finite_commands'),
+    ('10 rad/s', lambda k, data: np.full(7, 10.0), 'speed_limit_violations'),
+    ('a step of 0.5 rad/s', lambda k, data: data + (0.5 if k == 25 else 0.0),
+     'acceleration_violations'),
+])
+def test_commands_that_break_a_rule_are_counted_and_fail_the_run(
+        simulated_bag, tmp_path, capsys, what, replace, key):
+    count = [0]
+
+    def change(topic, msg, t):
+        if topic == COMMANDS:
+            count[0] += 1
+            msg = float64_array(replace(count[0], np.asarray(msg.data, float)))
+        return [(topic, msg, t)]
+    bag = rewrite(simulated_bag, tmp_path / 'bad', change)
+    result = analyze_bag(bag)
+    assert result[key] >= 1 and result['failed'], (what, result[key])
+    assert analyze_bag(simulated_bag)[key] == 0 and not analyze_bag(simulated_bag)['failed']
+    assert cli.main(['analyze', str(bag)]) == 1
+    assert 'FAILED: ' in capsys.readouterr().out
+
+
+def test_a_bag_of_the_current_format_is_read_as_recorded_an_old_one_as_it_ran(
+        simulated_bag, tmp_path):
+    assert (simulated_bag / 'bag_info.yaml').read_text() == 'format_version: 2\n'
+    assert run_config(simulated_bag).max_joint_acceleration == 4.0
+    old = rewrite(simulated_bag, tmp_path / 'old')          # then made a format-1 bag
+    (old / 'bag_info.yaml').unlink()
+    text = (old / 'parameters.yaml').read_text()
+    (old / 'parameters.yaml').write_text('\n'.join(
+        line for line in text.splitlines() if 'max_joint_acceleration' not in line) + '\n')
+    assert run_config(old).max_joint_acceleration == 0.0       # it ran without the limit
+    (old / 'bag_info.yaml').write_text('format_version: 2\n')
+    assert run_config(old).max_joint_acceleration == 4.0       # a missing key: the default
+    (old / 'bag_info.yaml').write_text('format_version: two\n')
+    with pytest.raises(BagError, match='expected format_version: <a whole number>'):
+        run_config(old)

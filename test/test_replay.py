@@ -67,3 +67,22 @@ def test_replay_tells_a_halt_from_a_late_a_skipped_or_a_lost_period():
     # ... both skipped (an overrun): the first command went on acting
     assert _halts(data, [period(0.0, 0.1), period(0.006, 0.2, skipped=2.0)],
                   joints, T) == set()
+
+
+def test_a_bag_whose_commands_are_not_what_the_metrics_say_fails_the_replay(
+        simulated_qp_run, tmp_path, capsys):
+    # the command messages replaced by 10 rad/s: the metrics still say what was computed
+    from baxter_constrained_ctrl.bagtools.bagio import float64_array
+    from test_analysis import COMMANDS, rewrite
+    _, source = simulated_qp_run
+
+    def replaced(topic, msg, t):
+        if topic == COMMANDS:
+            msg = float64_array(np.full(7, 10.0))
+        return [(topic, msg, t)]
+    bag = rewrite(source, tmp_path / 'replaced', replaced)
+    result = replay_bag(bag)
+    assert result['commands_not_recorded'] == result['periods'] > 0
+    assert replay_bag(source)['commands_not_recorded'] == 0
+    assert cli.main(['replay', str(bag)]) == 1
+    assert 'not among the recorded command messages' in capsys.readouterr().out

@@ -18,7 +18,7 @@ from typing import Iterable
 
 import numpy as np
 
-from .bagio import check_bag_directory, read_bag
+from .bagio import bag_format_version, check_bag_directory, read_bag
 from ..errors import BagError, BaxterCtrlError, SingularConfiguration
 from ..factory import build_constrained_arm
 from ..interface import (COMMAND_MESSAGES, CONTROLLER_NODE, DESIRED_TOPIC, JOINT_STATE_TOPIC,
@@ -277,7 +277,7 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
 
     command_times = np.array([t for t, _ in commands if t_start <= t]) * 1e-9
     periods_ms = np.diff(command_times) * 1e3
-    speeds = np.array([np.abs(c) for _, c in commands if c.size == arm.n])
+    checked = command_violations(commands, config, arm)
     qs = np.array([states[s][0] for s in stamps])
     series = {
         'times_s': times, 'origin_ns': origin,
@@ -308,8 +308,7 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
         'max_constraint_velocity_fd_mm_s': max(cv_fd, default=0.0) * 1e3,
         'joint_limit_violations': int(np.sum(np.any(
             (qs < arm.lower_limits_rad - 1e-9) | (qs > arm.upper_limits_rad + 1e-9), axis=1))),
-        'speed_limit_violations': int(np.sum(np.any(speeds > arm.speed_limits_rad_s + 1e-9,
-                                                    axis=1))) if speeds.size else 0,
+        **checked,
         'commands': len(commands),
         'command_rate_hz': float(1e3 / np.median(periods_ms)) if periods_ms.size else None,
         'command_period_ms': distribution(periods_ms),
@@ -321,7 +320,57 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
                          **_index_disagreement(metrics, evaluations)},
         'skipped': dict(data.skipped),
     }
+    summary['failed'] = failures(summary)
     return summary, series
+
+
+def command_violations(commands: list[tuple[int, np.ndarray]], config: ControllerConfig,
+                       arm) -> dict[str, int]:
+    """
+    Count the recorded commands that broke a rule: what the arm was sent, checked.
+
+    ``non_finite_commands`` (a NaN or an infinity on any joint), ``speed_limit_violations``
+    (a joint beyond its speed limit, or beyond the speed box ``qp_speed_limit`` that every
+    command is scaled into) and, with ``max_joint_acceleration`` on,
+    ``acceleration_violations``: a command that differs from the one received a period
+    before by more than ``a T`` on a joint (a halt's zero command is exempt: it stops at
+    once; a pair further apart than 1.5 periods, a period lost, is not compared).
+    """
+    values = [c for _, c in commands if c.size == arm.n]
+    if not values:
+        return {'non_finite_commands': 0, 'speed_limit_violations': 0,
+                'acceleration_violations': 0}
+    stacked = np.array(values)
+    finite = np.all(np.isfinite(stacked), axis=1)
+    limit = np.minimum(arm.speed_limits_rad_s, config.qp_speed_limit) + 1e-9
+    over = np.zeros(len(values), dtype=bool)
+    over[finite] = np.any(np.abs(stacked[finite]) > limit, axis=1)
+    jumps = 0
+    if config.max_joint_acceleration > 0.0:
+        step = config.max_joint_acceleration * config.dt_s * (1 + 1e-6) + 1e-12
+        timed = [(t, c) for t, c in commands if c.size == arm.n]
+        for (t0, a), (t1, b) in zip(timed, timed[1:]):
+            if (t1 - t0) * 1e-9 > 1.5 * config.dt_s or not np.any(b):
+                continue
+            with np.errstate(invalid='ignore'):
+                jumps += bool(np.all(np.isfinite(a)) and np.all(np.isfinite(b))
+                              and np.abs(b - a).max() > step)
+    return {'non_finite_commands': int(np.sum(~finite)),
+            'speed_limit_violations': int(np.sum(over)), 'acceleration_violations': jumps}
+
+
+def failures(result: dict) -> list[str]:
+    """Return why an analysed run failed (empty: it did not): what the arm was sent."""
+    reasons = []
+    for key, what in (('non_finite_commands', 'non-finite commands'),
+                      ('speed_limit_violations', 'commands beyond a speed limit or the box'),
+                      ('acceleration_violations', 'commands beyond the acceleration limit'),
+                      ('joint_limit_violations', 'joint states beyond an angle limit')):
+        if result.get(key):
+            reasons.append(f'{result[key]} {what}')
+    if result.get('max_abs_error_mm') is None:
+        reasons.append('no tracking error could be computed')
+    return reasons
 
 
 def _max_after(errors_mm: np.ndarray, times_s: list[float], settle_s: float) -> float | None:
@@ -354,14 +403,17 @@ def run_config(path: str | Path, config_file: str | None = None) -> ControllerCo
         raise BagError(f'{path} has no parameters.yaml (the settings of the run); give them '
                        'with --config FILE')
     config = load_config(recorded)
-    # a run recorded before these parameters existed ran the paper's behaviour
+    if bag_format_version(path) >= 2:          # every parameter recorded
+        return config
+    # a bag of the first format lacks the parameters added since: its run ran without them
     keys = read_node_parameters(recorded, CONTROLLER_NODE)
-    return config.with_values(**{k: v for k, v in BEFORE_SECTION_9.items() if k not in keys})
+    return config.with_values(**{k: v for k, v in FORMAT_1_DEFAULTS.items() if k not in keys})
 
 
-BEFORE_SECTION_9 = {'constraint_anchor': 'body', 'self_motion_speed': 0.0,
-                    'self_motion_ramp': 0.0, 'command_latency': 0.0}
-"""How a run whose parameters.yaml lacks these keys ran (recorded before they existed)."""
+FORMAT_1_DEFAULTS = {'constraint_anchor': 'body', 'self_motion_speed': 0.0,
+                     'self_motion_ramp': 0.0, 'command_latency': 0.0,
+                     'max_joint_acceleration': 0.0, 'error_time_constant': 0.0}
+"""How a run of a format-1 bag whose parameters.yaml lacks these keys ran."""
 
 
 def read_records(path: str | Path) -> tuple[list, str | None]:

@@ -20,6 +20,7 @@ from rosbags.interfaces import (
     Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime)
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+import yaml
 
 from ..errors import BagError
 from ..interface import (BASE_FRAME, COMMAND_MESSAGES, COMMAND_TOPICS, JOINT_STATE_TOPIC,
@@ -55,6 +56,34 @@ def topics_for(config) -> dict[str, str]:
     topics[config.joint_state_topic] = 'sensor_msgs/msg/JointState'
     topics[config.resolved_command_topic] = COMMAND_MESSAGES[config.command_type]
     return topics
+
+
+BAG_FORMAT_VERSION = 2
+"""What a bag of this package holds: 2 = parameters.yaml holds every parameter of the run.
+
+A bag without ``bag_info.yaml`` (version 1) may lack the parameters added since; they are
+read as the run had them then (`analysis.run_config`)."""
+BAG_INFO = 'bag_info.yaml'
+
+
+def write_bag_info(bag: str | Path) -> None:
+    """Write ``bag_info.yaml`` (the format version) into the bag directory ``bag``."""
+    (Path(bag) / BAG_INFO).write_text(f'format_version: {BAG_FORMAT_VERSION}\n')
+
+
+def bag_format_version(bag: str | Path) -> int:
+    """Return the format version of the bag directory ``bag`` (1 without ``bag_info.yaml``)."""
+    path = Path(bag) / BAG_INFO
+    if not path.is_file():
+        return 1
+    try:
+        version = yaml.safe_load(path.read_text()).get('format_version')
+    except (yaml.YAMLError, AttributeError, OSError, UnicodeDecodeError):
+        version = None
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise BagError(f'{path}: expected format_version: <a whole number>, got '
+                       f'{path.read_text(errors="replace")[:80]!r}')
+    return version
 
 
 LATCHED_TOPICS = frozenset({ROBOT_DESCRIPTION_TOPIC, '/tf_static'})

@@ -26,7 +26,7 @@ import pinocchio as pin
 from rosbags.rosbag2 import Reader
 
 from .analysis import run_config
-from .bagio import BagWriter, check_bag_directory, TYPESTORE
+from .bagio import BAG_INFO, BagWriter, check_bag_directory, TYPESTORE
 from ..errors import BagError
 from ..interface import ROBOT_DESCRIPTION_TOPIC, TOPIC_TYPES
 from ..model.kinematics import ArmModel, KinematicState
@@ -133,8 +133,9 @@ def export_bag(bag: str | Path, out: str | Path | None = None,
                 counts['tf'] += 1
     finally:
         reader.close()
-    if (source / 'parameters.yaml').is_file():       # so that analyze reads the copy too
-        shutil.copyfile(source / 'parameters.yaml', out / 'parameters.yaml')
+    for name in ('parameters.yaml', BAG_INFO):      # so that analyze reads the copy too
+        if (source / name).is_file():
+            shutil.copyfile(source / name, out / name)
     if counts['tf'] == 0:
         raise BagError(f'{source}: no joint states of the arm on {config.joint_state_topic}; '
                        f'{out} has no /tf')

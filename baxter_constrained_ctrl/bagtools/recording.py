@@ -14,7 +14,7 @@ import numpy as np
 import yaml
 
 from .bagio import (BagWriter, float64_array, joint_state, point_stamped, topics_for,
-                    TYPESTORE)
+                    TYPESTORE, write_bag_info)
 from ..interface import (CONTROLLER_NODE, DESIRED_TOPIC, DIAGNOSTICS_TOPIC, METRICS_TOPIC,
                          private_name, TOOL_TOPIC)
 from ..params import ControllerConfig
@@ -26,9 +26,10 @@ EPOCH_NS = 1_700_000_000 * 1_000_000_000
 
 
 def write_parameters(bag: str | Path, config: ControllerConfig) -> None:
-    """Store the run's settings as ``parameters.yaml`` in the bag directory."""
+    """Store every setting of the run as ``parameters.yaml``, and the bag's format version."""
     document = {CONTROLLER_NODE: {'ros__parameters': config.as_dict()}}
     (Path(bag) / 'parameters.yaml').write_text(yaml.safe_dump(document))
+    write_bag_info(bag)
 
 
 def write_simulation_bag(bag: str | Path, config: ControllerConfig, report: RunReport) -> None:

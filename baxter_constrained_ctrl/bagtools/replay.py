@@ -100,13 +100,37 @@ def replay_run(data, config: ControllerConfig) -> dict:
                 recorded.append(executed)
         history.record(clock(m) + latency, executed)
     difference = np.array(replayed) - np.array(recorded)
+    unmatched = _not_recorded(data, tracking, joints)
     return {
+        'commands_not_recorded': unmatched,
         'periods': len(replayed), 'controller': controller.name, 'alpha': config.alpha,
         'max_abs_difference_rad_s': float(np.abs(difference).max()),
         'rms_difference_rad_s': float(np.sqrt((difference ** 2).mean())),
         'max_abs_recorded_rad_s': float(np.abs(np.array(recorded)).max()),
         'runs': max(len(starts), 1), 'runs_replayed': 1,
     }
+
+
+def _not_recorded(data, tracking: list[tuple[int, dict]], joints: list[str]) -> int:
+    """
+    Return how many periods' commands are not among the recorded command messages.
+
+    The metrics say what each period commanded; the command topic, what the arm was
+    sent. Each period's command must be found, bit for bit and in order, among the command
+    messages (periods after the last recorded command, a bag cut off, are not counted).
+    """
+    sent = [tuple(c) for _, c in data.commands]
+    missing, j = 0, 0
+    for _, m in tracking:
+        wanted = tuple(_executed(m, joints))
+        k = j
+        while k < len(sent) and sent[k] != wanted:
+            k += 1
+        if k < len(sent):
+            j = k + 1
+        elif j < len(sent):
+            missing += 1
+    return missing
 
 
 def _loop_clock(m: dict) -> float:

@@ -20,7 +20,7 @@ import yaml
 
 from .processes import NODES, start_node, stop_node
 from ..errors import BaxterCtrlError
-from ..interface import private_name, START_SERVICE
+from ..interface import CONTROLLER_NODE, private_name, START_SERVICE
 from ..params import ControllerConfig, two_node_parameters
 from ..resources import config_path
 
@@ -47,6 +47,8 @@ def _parameter_file(config_file: Path, duration_s: float | None,
     if duration_s is not None:
         overrides['duration'] = float(duration_s)
     document, config = two_node_parameters(config_file, overrides, mock_overrides)
+    # every parameter, resolved: the bag says how the run ran, whatever the defaults become
+    document[CONTROLLER_NODE] = {'ros__parameters': config.as_dict()}
     return yaml.safe_dump(document), config
 
 
@@ -60,7 +62,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from ..bagtools.analysis import analyze_bag
-    from ..bagtools.bagio import BagWriter, LIVE_CHUNK_S, topics_for
+    from ..bagtools.bagio import BagWriter, LIVE_CHUNK_S, topics_for, write_bag_info
     from .recorder import BagRecorder
 
     config_file = Path(config_file) if config_file else config_path('controller')
@@ -72,6 +74,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     writer = BagWriter(bag_path, topics, chunk_s=LIVE_CHUNK_S)
     params = bag_path / 'parameters.yaml'
     params.write_text(settings)
+    write_bag_info(bag_path)
     duration = config.duration
     # no rclpy signal handlers: Ctrl-C / SIGTERM reach our finally with the context alive
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
