@@ -11,7 +11,7 @@ controller_node:
     qp_lambda: 0.01                 # QP regularisation on |theta_dot|^2
     qp_rho: 1.0e12                  # QP slack weight
     qp_speed_limit: 1.0             # speed box of every command and the QP [rad/s]
-    max_joint_acceleration: 4.0     # |command change| <= this * T per joint; 0 = none
+    max_joint_acceleration: 10.0    # |command change| <= this * T per joint; 0 = none
     qp_max_iter: 4000
     error_time_constant: 0.05       # QP: an error beyond delta shrinks exp(-T/this) a period
     qp_time_limit: 0.25             # live node: OSQP time per solve, share of T; 0 = none

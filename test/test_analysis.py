@@ -310,7 +310,7 @@ def test_commands_that_break_a_rule_are_counted_and_fail_the_run(
 def test_a_bag_of_the_current_format_is_read_as_recorded_an_old_one_as_it_ran(
         simulated_bag, tmp_path):
     assert (simulated_bag / 'bag_info.yaml').read_text() == 'format_version: 2\n'
-    assert run_config(simulated_bag).max_joint_acceleration == 4.0
+    assert run_config(simulated_bag).max_joint_acceleration == 10.0
     old = rewrite(simulated_bag, tmp_path / 'old')          # then made a format-1 bag
     (old / 'bag_info.yaml').unlink()
     text = (old / 'parameters.yaml').read_text()
@@ -318,7 +318,7 @@ def test_a_bag_of_the_current_format_is_read_as_recorded_an_old_one_as_it_ran(
         line for line in text.splitlines() if 'max_joint_acceleration' not in line) + '\n')
     assert run_config(old).max_joint_acceleration == 0.0       # it ran without the limit
     (old / 'bag_info.yaml').write_text('format_version: 2\n')
-    assert run_config(old).max_joint_acceleration == 4.0       # a missing key: the default
+    assert run_config(old).max_joint_acceleration == 10.0      # a missing key: the default
     (old / 'bag_info.yaml').write_text('format_version: two\n')
     with pytest.raises(BagError, match='expected format_version: <a whole number>'):
         run_config(old)

@@ -181,7 +181,7 @@ def test_at_500_hz_on_100_hz_joint_states_the_qp_tracks_within_the_bound():
 def test_no_command_changes_by_more_than_a_t_through_run_time_changes(loop_factory):
     # alpha, the controller and delta changed while tracking: each stepped the command
     # by 0.18-1 rad/s in one period without the limit (4 rad/s^2: 0.04 rad/s a period)
-    loop = loop_factory(controller='qp', autostart=True)
+    loop = loop_factory(controller='qp', autostart=True, max_joint_acceleration=4.0)
     q, previous, largest = np.array(THETA0), None, 0.0
     changes = {100: {'alpha': 0.0}, 150: {'controller': 'closed_form'},
                200: {'controller': 'qp'}, 250: {'delta': 0.1}, 300: {'delta': 0.0001}}

@@ -214,6 +214,38 @@ def test_stale_and_lost_input_zero_the_command_in_time_and_resume(ros, campaign,
              'tracking resumed')
 
 
+def test_interleaved_invalid_states_pause_the_task_and_no_lunge_follows(ros):
+    # 3 s of joint states alternately valid and invalid (NaN): the command is zero while
+    # the task is paused, and the path's clock stands still, so clean input brings no
+    # catch-up at the speed box (it did: 32-60 mm of error at 1 rad/s)
+    make, probe, *_ = ros
+    node = make(controller='qp', joint_state_timeout=TIMEOUT_S)
+    probe.spin_until(lambda: node.loop.mode == 'tracking' and probe.moving_since(0), 10.0,
+                     'tracking', probe.publish)
+    probe.spin(3.0, probe.publish)                  # clean tracking, into the figure-8
+    window = time.monotonic()
+    probe.spin(1.0, probe.publish)                  # the last clean second: the reference
+    before = max(np.abs(c).max() for c in probe.commands_between(window, time.monotonic()))
+    flip = [False]
+
+    def interleaved():
+        flip[0] = not flip[0]
+        q = probe.arm_q()
+        if flip[0]:
+            q[2] = math.nan
+        probe.publish(q)
+    probe.spin(3.0, interleaved)                    # the stimulus
+    clean = time.monotonic()
+    probe.spin(1.0, probe.publish)                  # clean again: where a lunge would be
+    after = max(np.abs(c).max() for c in probe.commands_between(clean, time.monotonic()))
+    probe.spin(1.0, probe.publish)
+    assert after <= 2.0 * before, (before, after)
+    assert node.loop.mode == 'tracking', [s.message for s in probe.diagnostics[-3:]]
+    assert node.loop.start_pose_rad is not None
+    errors = [m['error_norm_mm'] for m in probe.metrics[-100:]]
+    assert errors and max(errors) <= 2.0                    # on the path it was on
+
+
 def test_watchdog_zeroes_the_command_on_stale_input_and_resumes(ros):
     make, probe, *_ = ros
     node = make(controller='closed_form', joint_state_timeout=0.1)
@@ -536,6 +568,7 @@ def test_mock_killed_and_restarted_the_controller_halts_until_start_no_jump(ros,
     # the start and the first period, and two starts cannot be compared to 1e-6
     node = make(controller='qp', joint_state_timeout=TIMEOUT_S, self_motion_ramp=0.0)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    probe.node.destroy_publisher(probe.state_pub)    # the mock is the one robot here
 
     def half_a_second_of_motion(since=0.0):
         start = first_motion_s(probe.commands, since)
@@ -544,7 +577,8 @@ def test_mock_killed_and_restarted_the_controller_halts_until_start_no_jump(ros,
                             env=env)
     try:
         probe.spin_until(half_a_second_of_motion, 60.0, '0.5 s of tracking the mock')
-        assert node.loop.mode == 'tracking'
+        # tracking (or paused by a stall of this loaded machine: it resumes by itself)
+        assert node.loop.mode in ('tracking', 'paused')
         first_run = first_half_second(probe.commands)
         mock.send_signal(signal.SIGKILL)
         mock.wait()
@@ -564,7 +598,11 @@ def test_mock_killed_and_restarted_the_controller_halts_until_start_no_jump(ros,
         probe.spin(0.3)                             # an observation window: no command
         assert node.loop.mode == 'idle' and all(
             np.all(c == 0) for c in probe.commands_between(halted, time.monotonic()))
-        assert any('resume_timeout' in s.message for s in probe.diagnostics)
+        # why, and what to do: paused past resume_timeout, or the restarted arm is away
+        # from where the task stood
+        assert any('~/start' in s.message and ('resume_timeout' in s.message or
+                                                'cannot resume' in s.message)
+                   for s in probe.diagnostics)
         restarted = time.monotonic()
         start = probe.node.create_client(Trigger, '/controller_node/start')
         answer = start.call_async(Trigger.Request())

@@ -66,6 +66,9 @@ def test_tracks_the_paper_trajectory_over_dds(demo_run):
     assert result['max_constraint_velocity_fd_mm_s'] <= \
         0.5 + 10.0 * result['max_constraint_error_mm']
     assert result['joint_limit_violations'] == 0 and result['speed_limit_violations'] == 0
+    # every command the arm was sent: finite, and within a T of the one before (10 rad/s^2)
+    assert result['non_finite_commands'] == 0 and result['acceleration_violations'] == 0
+    assert result['failed'] == []
     assert result['fallbacks'] == 0
     assert result['command_rate_hz'] == pytest.approx(100.0, rel=0.05)
     assert result['disagreement']['tool_position_mm'] < 1e-9

@@ -59,6 +59,8 @@ BETWEEN_RUNS = frozenset({'constraint_anchor'})
 """Run-time parameters refused while tracking (they shape a run from its start)."""
 COMMANDER_CHECK_PERIOD_S = 0.5
 """How often the graph is asked whether another node commands the arm [s]."""
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+"""The graph's name of an endpoint whose node is gone (killed, its lease not yet over)."""
 MARKER_PERIOD_S = 0.5
 """~/markers is published this often, between periods."""
 
@@ -145,7 +147,8 @@ class ControllerNode(Node):
     def _check_other_commanders(self) -> None:
         """One controller per arm: halt while another node publishes on our command topic."""
         # by count, not by name: two controllers may well both be called controller_node
-        publishers = self.get_publishers_info_by_topic(self.command.topic_name)
+        publishers = [i for i in self.get_publishers_info_by_topic(self.command.topic_name)
+                      if i.node_name != UNKNOWN_NODE]
         others = []
         if len(publishers) > 1:
             others = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in publishers]
@@ -154,9 +157,11 @@ class ControllerNode(Node):
     def _check_joint_state_sources(self) -> None:
         """One robot per controller: halt while more than one node publishes joint states."""
         publishers = self.get_publishers_info_by_topic(self.loop.config.joint_state_topic)
+        # a process killed leaves its endpoints in the graph until their lease ends, under
+        # no node name: it publishes nothing any more
         self.loop.set_joint_state_publishers([
             (f'{i.node_namespace.rstrip("/")}/{i.node_name}', bytes(i.endpoint_gid))
-            for i in publishers])
+            for i in publishers if i.node_name != UNKNOWN_NODE])
 
     def _on_timer(self) -> None:
         called = time.monotonic()

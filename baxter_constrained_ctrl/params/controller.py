@@ -45,7 +45,7 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('qp_speed_limit', 1.0, 'speed box on every joint [rad/s]: the QP searches within it '
        'and every command (closed form, fallback) is scaled into it', lo=0.0, hi=4.0,
        positive=True),
-    _S('max_joint_acceleration', 4.0, 'a command changes by at most this times T from the '
+    _S('max_joint_acceleration', 10.0, 'a command changes by at most this times T from the '
        'one before, on every joint (at a start, a resume, a switch or a run-time change); '
        "halts still stop at once [rad/s^2]; 0 = no limit (the paper's)", lo=0.0, hi=1000.0),
     _S('qp_max_iter', 4000, 'OSQP iteration limit per period', lo=1, hi=1_000_000),
