@@ -50,6 +50,8 @@ controller_node:
     thread_priority: 40             # SCHED_FIFO of the control thread; 0 = off (README)
     lock_memory: false              # mlockall (README, real-time scheduling)
     cpu_affinity: ''                # CPUs of the control thread, e.g. '1'; '' = any
+    step_budget: 0.5                # the step's p99 must fit this share of T at start
+    allow_overload: false           # ... or the node refuses to start
     joint_state_timeout: 0.1
     max_clock_offset: 0.1           # a stamp further than this from our clock is refused [s]
     autostart: true                 # start the first run on the first joint state

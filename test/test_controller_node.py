@@ -342,6 +342,23 @@ def test_controller_node_refuses_bad_parameters(args, message):
     node_refuses('controller_node', args, message)
 
 
+def test_a_rate_this_machine_cannot_hold_is_refused_with_the_figures_or_reported(ros):
+    # the QP at 2 kHz: a 0.25 ms budget (step_budget 0.5 of T) for a step of 0.3-1 ms here
+    make, probe, *_ = ros
+    with pytest.raises(StartupError) as refused:
+        make(controller='qp', rate_hz=2000.0)
+    why = str(refused.value)
+    assert 'the control step takes' in why and 'more than step_budget 0.5 of the period' \
+        in why and 'T = 0.5 ms' in why
+    held = float(re.search(r'holds at most (\d+) Hz here', why).group(1))
+    assert 0.0 < held < 2000.0
+    node = make(controller='qp', rate_hz=2000.0, allow_overload=True)
+    probe.spin_until(lambda: 'overloaded' in probe.last_faults(), 20.0,
+                     'the fault overloaded', probe.publish)
+    status = [s for s in probe.diagnostics if 'overloaded' in s.message][-1]
+    assert 'periods overran their 0.5 ms' in status.message and node.loop.mode != 'idle'
+
+
 def test_controller_node_refuses_a_waypoints_file_of_random_bytes(tmp_path):
     path = tmp_path / 'random.csv'
     path.write_bytes(bytes(range(256)) * 4)

@@ -75,7 +75,7 @@ def _parameter_document(config_file: Path, controller_name: str, rate_hz: float,
     """Return the parameter file of both nodes and the controller's section in it."""
     document, config = two_node_parameters(
         config_file, {'controller': controller_name, 'rate_hz': float(rate_hz),
-                      'autostart': True, 'trajectory': 'figure8',
+                      'autostart': True, 'trajectory': 'figure8', 'allow_overload': True,
                       'duration': float(duration_s) + 5.0},
         {'publish_rate_hz': float(mock_rate_hz)})
     if rt is not None:

@@ -52,6 +52,7 @@ from ..interface import (BASE_FRAME, CONTROLLER_NODE, DESIRED_TOPIC, MARKERS_TOP
 from ..params import CONTROLLER_PARAMETERS, ControllerConfig, SPECS, validate
 from ..precompile import preparing_kernels
 from ..resources import urdf_path
+from ..runtime.budget import measure_step, OverloadMonitor
 from ..runtime.control_loop import ControlLoop, Mode
 from ..runtime.scene import SceneRecorder
 
@@ -119,9 +120,12 @@ class ControllerNode(Node):
         self._desired_msg, self._actual_msg = PointStamped(), PointStamped()
         self._desired_msg.header.frame_id = self._actual_msg.header.frame_id = BASE_FRAME
         self._metrics_msg, self._metrics_names = JointState(), ()
+        self._overloaded = None            # the overload fault of the last periods, or None
         self.busy_s = 0.0                  # how long the last period took, publishing included
         with preparing_kernels(self.get_logger()):   # compiled or loaded, and how long
             self.loop.warm_up()
+        self._check_budget(config)
+        self.overload = OverloadMonitor(self.period_s)
         if own_timer:                      # last: everything is in the housekeeping by now
             self.timer = self.create_timer(self.period_s, self._on_timer)
             for period_s, callback in self.housekeeping:
@@ -129,6 +133,19 @@ class ControllerNode(Node):
         self.get_logger().info(
             f'{config.controller} controller at {config.rate_hz:g} Hz on '
             f'{config.joint_state_topic} -> {self.command.topic_name} ({config.command_type})')
+
+    def _check_budget(self, config: ControllerConfig) -> None:
+        """Time the step here, in this thread; refuse to start if it does not fit the budget."""
+        budget = measure_step(ControlLoop(config, warm=False))
+        why = budget.refusal()
+        if why and not config.allow_overload:
+            raise StartupError(why)
+        if why:
+            self.get_logger().warning(f'{why}; running anyway (allow_overload)')
+        else:
+            self.get_logger().info(
+                f'control step {budget.p99_s * 1e3:.3f} ms (p99) of a '
+                f'{budget.budget_s * 1e3:g} ms budget (step_budget {config.step_budget:g} T)')
 
     # --- callbacks: message -> arrays -> one core call -> message ----------------------
     def _on_joint_state(self, msg: JointState) -> None:
@@ -200,8 +217,9 @@ class ControllerNode(Node):
                               output.constraint_position_m,
                               output.metrics[Metric.CONSTRAINT_ERROR_MM])
         self.diagnostics.publish(output, self.loop.controller_name, self.loop.fallbacks,
-                                 self.skipped_periods)
+                                 self.skipped_periods, self._overloaded)
         self.busy_s = time.monotonic() - called
+        self._overloaded = self.overload.add(called, self.busy_s, skipped)
 
     def _publish_markers(self) -> None:
         """Publish the scene of the run (plane, C, tool, paths) as CDR bytes (markers.py)."""

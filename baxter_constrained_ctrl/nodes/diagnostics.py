@@ -14,7 +14,7 @@ from rclpy.node import Node
 
 from .ros_common import now_s
 from ..interface import DIAGNOSTICS_TOPIC, HARDWARE_ID
-from ..runtime.control_loop import LoopOutput
+from ..runtime.control_loop import Fault, LoopOutput
 
 DIAGNOSTIC_PERIOD_S = 0.1
 """An unchanged status is published again this often [s]."""
@@ -29,8 +29,14 @@ class Diagnostics:
         self._last: tuple[tuple | None, float] = (None, -1.0)
 
     def publish(self, output: LoopOutput, controller: str, fallbacks: int,
-                skipped_periods: int) -> None:
-        """Publish the status of the period that produced ``output`` if it is due."""
+                skipped_periods: int, node_fault: Fault | None = None) -> None:
+        """
+        Publish the status of the period that produced ``output`` if it is due.
+
+        ``node_fault`` is the node's own (``overloaded``), beside the loop's.
+        """
+        if node_fault is not None:
+            output = output._replace(faults=output.faults + (node_fault,))
         names = tuple(f.name for f in output.faults)
         key = (output.mode, names)
         now = now_s(self.node)

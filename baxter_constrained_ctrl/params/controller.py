@@ -130,6 +130,11 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        'without permission: one warning'),
     _S('cpu_affinity', '', "CPUs the control thread may run on, e.g. '1' or '0,2-3' "
        "(sched_setaffinity); '' = any"),
+    _S('step_budget', 0.5, "the control step's p99, timed at start-up, must fit this share "
+       'of T, or the node refuses to start (naming the rate it would hold)', lo=0.0, hi=1.0,
+       positive=True),
+    _S('allow_overload', False, 'start even where the step does not fit step_budget T '
+       '(warned; /diagnostics reports overloaded while over 1 % of periods overrun)'),
     _S('joint_state_timeout', 0.1, 'joint states older than this are stale: zero command [s]',
        lo=0.0, hi=10.0, positive=True),
     _S('max_clock_offset', 0.1, "a joint state stamped further than this from the node's "

@@ -43,6 +43,7 @@ class FaultName(StrEnum):
     NEAR_SINGULARITY = 'near_singularity'    # J_C or J_er near singular: halted
     CLOCK_OFFSET = 'clock_offset'            # a stamp too far from the node's clock
     MULTIPLE_JOINT_STATE_PUBLISHERS = 'multiple_joint_state_publishers'   # not one robot
+    OVERLOADED = 'overloaded'                # over 1 % of the periods overran lately
 
     @property
     def is_error(self) -> bool:
