@@ -1,4 +1,4 @@
-"""runtime/budget.py: the step timed against its budget before a run, overruns watched during it."""
+"""runtime/budget.py: the step timed against its budget before a run, overruns during it."""
 
 from baxter_constrained_ctrl.params import load_config
 from baxter_constrained_ctrl.runtime.budget import measure_step, OverloadMonitor, StepBudget

@@ -617,8 +617,8 @@ def test_mock_killed_and_restarted_the_controller_halts_until_start_no_jump(ros,
             np.all(c == 0) for c in probe.commands_between(halted, time.monotonic()))
         # why, and what to do: paused past resume_timeout, or the restarted arm is away
         # from where the task stood
-        assert any('~/start' in s.message and ('resume_timeout' in s.message or
-                                                'cannot resume' in s.message)
+        reasons = ('resume_timeout', 'cannot resume')
+        assert any('~/start' in s.message and any(r in s.message for r in reasons)
                    for s in probe.diagnostics)
         restarted = time.monotonic()
         start = probe.node.create_client(Trigger, '/controller_node/start')
