@@ -14,7 +14,6 @@ from collections import deque
 import time
 from typing import NamedTuple
 
-
 from .faults import Fault, FaultName
 from ..stats import distribution
 
