@@ -334,14 +334,13 @@ def test_the_speed_box_holds_for_the_closed_form_too():
 
 
 def test_the_error_bound_as_a_contraction_keeps_the_qp_stable_with_three_periods_of_lag():
-    # 500 Hz on a dynamic arm whose states come 8 ms late (+2 ms jitter): the paper's
-    # one-period bound asks the QP to undo each misprediction at once
-    timing = PlantTiming(publish_rate_hz=500.0, latency_s=0.008, jitter_s=0.002)
-    config = load_config(None, {'rate_hz': 500.0, 'duration': 4.0})
-    contraction = simulate_plant(config, 'qp', 'dynamic', timing)
+    # 500 Hz, the commands reaching the arm 6 ms (three periods) after their period began,
+    # a delay the controller does not know (command_latency 0): the paper's one-period
+    # bound undoes each misprediction at once, and the loop rings up
+    timing = PlantTiming(publish_rate_hz=500.0, latency_s=0.002, command_latency_s=0.006)
+    config = load_config(None, {'rate_hz': 500.0, 'duration': 8.0})
+    contraction = simulate_plant(config, 'qp', 'kinematic', timing)
     assert contraction.fallbacks == 0 and contraction.max_abs_error_after_settle_mm < 2.0
-    one_period = simulate_plant(config.with_values(error_time_constant=0.0), 'qp', 'dynamic',
-                                timing)
-    # what lies beyond delta (1 mm): several times smaller with the contraction
-    assert one_period.max_abs_error_after_settle_mm - 1.0 > 3.0 * (
-        contraction.max_abs_error_after_settle_mm - 1.0)
+    one_period = simulate_plant(config.with_values(error_time_constant=0.0), 'qp',
+                                'kinematic', timing)
+    assert one_period.max_abs_error_after_settle_mm > 20.0

@@ -125,7 +125,9 @@ class ControllerNode(Node):
         with preparing_kernels(self.get_logger()):   # compiled or loaded, and how long
             self.loop.warm_up()
         self._check_budget(config)
-        self.overload = OverloadMonitor(self.period_s)
+        # the overruns of periods on the node's own grid (main()); on an rclpy timer of the
+        # caller's executor the node does not own its timing
+        self.overload = None if own_timer else OverloadMonitor(self.period_s)
         if own_timer:                      # last: everything is in the housekeeping by now
             self.timer = self.create_timer(self.period_s, self._on_timer)
             for period_s, callback in self.housekeeping:
@@ -219,7 +221,8 @@ class ControllerNode(Node):
         self.diagnostics.publish(output, self.loop.controller_name, self.loop.fallbacks,
                                  self.skipped_periods, self._overloaded)
         self.busy_s = time.monotonic() - called
-        self._overloaded = self.overload.add(called, self.busy_s, skipped)
+        if self.overload is not None:
+            self._overloaded = self.overload.add(called, self.busy_s, skipped)
 
     def _publish_markers(self) -> None:
         """Publish the scene of the run (plane, C, tool, paths) as CDR bytes (markers.py)."""

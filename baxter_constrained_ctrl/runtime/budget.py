@@ -53,8 +53,10 @@ def measure_step(loop, samples: int = 200) -> StepBudget:
     Time ``samples`` periods of a scratch `ControlLoop` ``loop`` tracking from its start pose.
 
     ``loop`` is used up: it is fed joint states at ``initial_joint_positions`` on a
-    simulated clock and started; each `ControlLoop.step` is timed with the thread's
-    wall clock (the first tenth, caches warming, is left out).
+    simulated clock and started; each `ControlLoop.step` is timed by the thread's CPU
+    clock, what the step costs this machine, whatever else runs beside it at start-up
+    (a preemption then is no property of the step; `OverloadMonitor` watches the wall
+    clock while running). The first tenth, caches warming, is left out.
     """
     config = loop.config
     T = config.dt_s
@@ -65,9 +67,9 @@ def measure_step(loop, samples: int = 200) -> StepBudget:
         loop.on_joint_state(loop.joints, q, int(now * 1e9), now)
         if k == 0 and not config.autostart:
             loop.start(now)
-        started = time.perf_counter()
+        started = time.thread_time()
         loop.step(now)
-        times.append(time.perf_counter() - started)
+        times.append(time.thread_time() - started)
     stats = distribution(times[samples // 10:])
     return StepBudget(stats['median'], stats['p99'], config.step_budget * T, T,
                       config.step_budget)
