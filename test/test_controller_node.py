@@ -352,11 +352,22 @@ def test_a_rate_this_machine_cannot_hold_is_refused_with_the_figures_or_reported
         in why and 'T = 0.5 ms' in why
     held = float(re.search(r'holds at most (\d+) Hz here', why).group(1))
     assert 0.0 < held < 2000.0
-    node = make(controller='qp', rate_hz=2000.0, allow_overload=True)
-    probe.spin_until(lambda: 'overloaded' in probe.last_faults(), 20.0,
-                     'the fault overloaded', probe.publish)
-    status = [s for s in probe.diagnostics if 'overloaded' in s.message][-1]
-    assert 'periods overran their 0.5 ms' in status.message and node.loop.mode != 'idle'
+    # allowed to overload, as main() runs it (its own grid): it runs, and says so
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    node = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl.nodes.'
+                             'controller_node', '--ros-args', '-p', 'rate_hz:=2000.0', '-p',
+                             'allow_overload:=true'], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        probe.spin_until(lambda: 'overloaded' in probe.last_faults() or node.poll() is not
+                         None, 60.0, 'the fault overloaded', probe.publish)
+        assert node.poll() is None
+        status = [s for s in probe.diagnostics if 'overloaded' in s.message][-1]
+        assert 'periods overran their 0.5 ms' in status.message
+    finally:
+        node.send_signal(signal.SIGINT)
+        _, err = node.communicate(timeout=30)
+    assert 'running anyway (allow_overload)' in err
 
 
 def test_controller_node_refuses_a_waypoints_file_of_random_bytes(tmp_path):

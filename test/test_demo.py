@@ -159,6 +159,37 @@ def test_the_task_pauses_and_resumes_on_its_path_when_the_joint_states_stop(tmp_
     assert replay['max_abs_difference_rad_s'] < 1e-6 < replay['max_abs_recorded_rad_s']
 
 
+def test_stalls_of_the_controller_itself_neither_halt_nor_restart_the_task(tmp_path):
+    # the controller process stopped 100 ms, 2 s into tracking, and 300 ms, 2 s later, as
+    # a stall of the computer would: the joint states that came meanwhile are taken
+    # first, so the task goes on on its path; it never restarts from its beginning
+    pids, stalls = [], []
+
+    def stall():
+        for seconds in (0.1, 0.3):
+            os.kill(pids[1], signal.SIGSTOP)
+            time.sleep(seconds)                          # the stimulus: the stall
+            os.kill(pids[1], signal.SIGCONT)
+            time.sleep(2.0)
+
+    def log(text):
+        if 'started (pids ' in text:                     # mock_baxter, controller_node
+            pids.extend(int(p) for p in text.split('(pids ')[1].split(')')[0].split(', '))
+        if text.startswith('demo: tracking started') and not stalls:
+            stalls.append(threading.Timer(2.0, stall))
+            stalls[0].start()
+    result = run_demo(None, 7.0, str(tmp_path / 'bag'), {'qp_time_limit': 0.0}, log=log)
+    stalls[0].join()
+    assert result['restarts'] == 0 and result['runs'] == 1
+    assert result['max_abs_error_after_settle_mm'] <= 3.0
+    assert result['max_constraint_error_mm'] <= 0.2 and result['failed'] == []
+    replay = replay_bag(tmp_path / 'bag')
+    assert replay['runs'] == 1 and replay['max_abs_difference_rad_s'] < 1e-6
+    record_row('controller process stopped 100 ms, then 300 ms', 1,
+               'no restart; the task goes on on its path', 'max |e| after 1 s '
+               f"{result['max_abs_error_after_settle_mm']:.2f} mm, one run")
+
+
 def test_an_interrupted_demo_leaves_a_readable_bag(tmp_path):
     bag = tmp_path / 'interrupted'
     log = tmp_path / 'demo.log'                 # a file: a pipe nobody reads would fill

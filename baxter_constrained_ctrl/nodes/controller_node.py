@@ -141,6 +141,7 @@ class ControllerNode(Node):
         budget = measure_step(ControlLoop(config, warm=False))
         why = budget.refusal()
         if why and not config.allow_overload:
+            self.destroy_node()            # nothing of it stays on the graph
             raise StartupError(why)
         if why:
             self.get_logger().warning(f'{why}; running anyway (allow_overload)')
