@@ -26,7 +26,7 @@ def campaign():
 
 
 def pytest_sessionfinish(session, exitstatus):
-    """Write the reliability table of this run to out/reliability.md (README: tools/)."""
+    """Write the reliability table of this run to out/reliability.md (doc/reliability.md)."""
     if not CAMPAIGN:
         return
     lines = ['| input or fault | tries | behaviour required | behaviour seen |',

@@ -3,7 +3,7 @@ The loop under faults and limits, without ROS: it never sends an unsafe command.
 
 A `ControlLoop` against a `MockArm` on a simulated clock (a trajectory into a joint
 limit, a pose near a singularity, an OSQP out of iterations) and hypothesis over random
-poses and figure-8s for both controllers. Each test records a row of the README's
+poses and figure-8s for both controllers. Each test records a row of doc/reliability.md's
 reliability table (`campaign` fixture; the table of the last run is written to
 out/reliability.md); the node-level scenarios are in test_controller_node.py and
 test_mock_baxter.py.

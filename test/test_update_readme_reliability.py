@@ -1,4 +1,4 @@
-"""tools/update_readme_reliability.py: the README's reliability block from out/reliability.md."""
+"""tools/update_readme_reliability.py: doc/reliability.md's block from out/reliability.md."""
 
 from pathlib import Path
 import subprocess
@@ -37,6 +37,8 @@ def test_no_table_or_no_block_changes_nothing(tmp_path):
     table.write_text(HEADER + '| row | 1 | a | b |\n')
     result = run('--table', table, '--readme', readme)
     assert result.returncode == 2 and 'one reliability block, found 0' in result.stderr
+    result = run('--table', table, '--doc', readme)
+    assert result.returncode == 2 and 'one reliability block, found 0' in result.stderr
     assert readme.read_text() == 'no block here\n'
     table.write_text('not a table\n')
     readme.write_text('<!-- reliability:begin -->\nx\n<!-- reliability:end -->\n')
@@ -44,8 +46,11 @@ def test_no_table_or_no_block_changes_nothing(tmp_path):
     assert result.returncode == 2 and 'header line' in result.stderr
 
 
-def test_the_repository_readme_has_the_block_and_names_the_command():
-    text = (ROOT / 'README.md').read_text()
+def test_the_repository_doc_has_the_block_and_the_readme_links_it():
+    text = (ROOT / 'doc' / 'reliability.md').read_text()
     assert text.count('<!-- reliability:begin -->') == text.count('<!-- reliability:end -->') == 1
+    assert text.split('<!-- reliability:begin -->\n')[1].startswith(HEADER)
     assert '.venv/bin/python tools/update_readme_reliability.py' in text
-    assert 'BAXTER_UPDATE_README' not in text
+    readme = (ROOT / 'README.md').read_text()
+    assert '](doc/reliability.md)' in readme
+    assert 'reliability:begin' not in readme and 'BAXTER_UPDATE_README' not in readme

@@ -1,10 +1,10 @@
 """
-Copy the reliability table of the last test run into README.md.
+Copy the reliability table of the last test run into doc/reliability.md.
 
 Every test run writes the rows it recorded to ``out/reliability.md`` (test/conftest.py);
 this replaces the block between ``<!-- reliability:begin -->`` and
-``<!-- reliability:end -->`` in README.md with that table. Run it after a full test run
-(a run of a few test files writes only their rows):
+``<!-- reliability:end -->`` in doc/reliability.md (the README links it) with that table.
+Run it after a full test run (a run of a few test files writes only their rows):
 
     .venv/bin/python -m pytest && .venv/bin/python tools/update_readme_reliability.py
 """
@@ -29,16 +29,18 @@ def updated(readme: str, table: str) -> str:
         table += '\n'
     found = BLOCK.findall(readme)
     if len(found) != 1:
-        raise ValueError(f'README.md must hold one reliability block, found {len(found)}')
+        raise ValueError(f'the document must hold one reliability block, found {len(found)}')
     return BLOCK.sub(lambda m: m.group(1) + table + m.group(2), readme)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Replace the README's block with the table; return the exit status."""
+    """Replace the document's block with the table; return the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--table', default=str(ROOT / 'out' / 'reliability.md'),
                         help='the table a test run wrote (default out/reliability.md)')
-    parser.add_argument('--readme', default=str(ROOT / 'README.md'))
+    parser.add_argument('--doc', '--readme', dest='readme',
+                        default=str(ROOT / 'doc' / 'reliability.md'),
+                        help='the document holding the block (default doc/reliability.md)')
     args = parser.parse_args(argv)
     table_path, readme_path = Path(args.table), Path(args.readme)
     if not table_path.is_file():
