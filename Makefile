@@ -1,6 +1,7 @@
 # The README's two commands: `make demo` and `make test`.
 # Each creates .venv/ if it is missing, installs the package into it (editable) with
-# everything it needs, then runs. DDS discovery stays on this machine (loopback).
+# everything it needs, then runs; neither needs root. DDS discovery stays on this
+# machine (loopback). Chromium, for test/test_view.py only, is installed by .ci/run.
 
 PYTHON ?= python3
 VENV := .venv
@@ -19,7 +20,6 @@ $(STAMP): setup.py setup.cfg package.xml tools/build_interfaces.sh $(wildcard in
 	# compile the Numba kernels once into their cache (about 30 s), not in a test or a node
 	$(PY) -m baxter_constrained_ctrl.precompile
 	bash tools/build_interfaces.sh $(VENV)
-	command -v chromium >/dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium)
 	touch $(STAMP)
 
 test: $(STAMP)

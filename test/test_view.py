@@ -1,8 +1,8 @@
 """
 ``baxter_ctrl view`` in a real headless browser: the page must draw the arm.
 
-Starts ``view`` on a free 127.0.0.1 port with the sample bag, has Debian's Chromium (the
-Makefile installs it) take a screenshot, and looks for the URDF's red in the middle of
+Starts ``view`` on a free 127.0.0.1 port with the sample bag, has Debian's Chromium
+(``.ci/run`` installs it) take a screenshot, and looks for the URDF's red in the middle of
 it. ``BAXTER_UPDATE_DOC=1 pytest test/test_view.py`` also writes the README's picture,
 ``doc/view.png``. Outside CI, a machine without chromium skips; in CI it must run.
 
