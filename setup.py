@@ -124,6 +124,8 @@ setup(
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('share/' + PACKAGE + '/urdf', glob('urdf/*')),
+        ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
+        ('share/' + PACKAGE + '/doc', ['doc/foxglove_layout.json']),   # baxter_ctrl export
     ],
     python_requires='>=3.11',
     install_requires=requirements,

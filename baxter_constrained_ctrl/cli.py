@@ -221,12 +221,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     """Copy a bag and add the arm's /tf, /tf_static and /robot_description (Foxglove)."""
     from .bagtools.export import default_output, export_bag
+    from .resources import foxglove_layout_path
     out = args.out or str(default_output(args.bag))
     check_output_directory(out, '--out', new=True)
     result = export_bag(args.bag, out, args.config)
     print(f"{result['messages_copied']} messages copied and {result['tf_messages']} /tf "
           f"messages added ({len(result['frames'])} frames) in {result['bag']}; open it in "
-          'Foxglove with doc/foxglove_layout.json')
+          f'Foxglove with the layout {foxglove_layout_path()}')
     return 0
 
 

@@ -1,5 +1,5 @@
 """
-Locate the package's shared data (URDF, configs) both when colcon- and pip-installed.
+Locate the package's shared data (URDF, configs, launch files, Foxglove layout), installed or not.
 
 A colcon (ament_python) install puts the data in ``<prefix>/share/baxter_constrained_ctrl``,
 found through the ament index. An editable pip install keeps the data beside the package
@@ -57,3 +57,16 @@ def config_path(name: str) -> Path:
     if not name.endswith('.yaml'):
         name = name + '.yaml'
     return share_directory() / 'config' / name
+
+
+FOXGLOVE_LAYOUT = 'foxglove_layout.json'
+
+
+def doc_path(name: str) -> Path:
+    """Return the path of a file shipped in ``doc/`` (installed in ``share/<pkg>/doc/``)."""
+    return share_directory() / 'doc' / name
+
+
+def foxglove_layout_path() -> Path:
+    """Return the path of the Foxglove layout that `baxter_ctrl export` points to."""
+    return doc_path(FOXGLOVE_LAYOUT)
