@@ -1,4 +1,5 @@
-"""The product speaks of what it is, not of how it was made: no development history in it.
+"""
+The product speaks of what it is, not of how it was made: no development history in it.
 
 Its history (who worked on what, in which order, for which ticket) belongs in git. This
 test reads the README, doc/, the package, its tests, configs and tools, and fails on any
