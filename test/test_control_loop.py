@@ -3,7 +3,7 @@
 
 The loop against a `MockArm` on a simulated clock (a trajectory into a joint limit, a
 pose near a singularity, an OSQP out of iterations, hypothesis over random poses and
-figure-8s) never sends an unsafe command; those tests record a row of the README's
+figure-8s) never sends an unsafe command; those tests record a row of doc/reliability.md's
 reliability table each (`campaign` fixture).
 """
 
