@@ -1,8 +1,9 @@
 """
 ``baxter_ctrl``: the package's command line (also ``python -m baxter_constrained_ctrl``).
 
-Sub-commands: inspect, simulate, sweep, bench (and demo, analyze, replay where installed),
-export (a bag with /tf for Foxglove) and view (a run in the browser).
+Sub-commands: inspect, simulate, sweep, robustness, study, study-report, bench (and demo,
+analyze, replay where installed), export (a bag with /tf for Foxglove) and view (a run in
+the browser).
 Every error of the package is printed as one line ``baxter_ctrl: error: ...`` with exit
 status 2; nothing is printed as a traceback.
 """
@@ -111,7 +112,9 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     from .offline.robustness import cases, format_table, print_progress, run_matrix
     matrix = cases(args.controllers.split(','), args.configs.split(','),
                    args.plants.split(','))
-    rows = run_matrix(matrix, args.jobs, _timing(args), print_progress)
+    if args.out:
+        check_output_directory(args.out, '--out', new=True)
+    rows = run_matrix(matrix, args.jobs, _timing(args), print_progress, out=args.out)
     if args.json:
         _write_json({'rows': rows}, args.json)
     if args.json != '-':
@@ -124,7 +127,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .offline.pareto import parse_alphas, plot_front, sweep
     check_output_file(args.json, '--json')
     check_output_file(args.plot, '--plot', image=True)
-    result = sweep(_config(args), parse_alphas(args.alphas), args.jobs)
+    if args.out:
+        check_output_directory(args.out, '--out', new=True)
+    result = sweep(_config(args), parse_alphas(args.alphas), args.jobs, out=args.out)
     if args.json:
         _write_json(result, args.json)
     if args.plot:
@@ -382,6 +387,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--jobs', type=_positive_int, default=os.cpu_count() or 1,
                    help='parallel processes (default: cores)')
     p.add_argument('--json', metavar='FILE', help="write the rows as JSON ('-': stdout)")
+    p.add_argument('--out', metavar='DIR', help='also keep the runs as a study directory '
+                   '(results.parquet; baxter_ctrl study-report)')
     _add_timing_options(p)
     p.set_defaults(handler=cmd_robustness)
 
@@ -391,8 +398,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help='parallel processes (default: cores; at most one per run)')
     p.add_argument('--json', metavar='FILE')
     p.add_argument('--plot', metavar='FILE.png')
+    p.add_argument('--out', metavar='DIR', help='also keep the runs as a study directory '
+                   '(results.parquet; baxter_ctrl study-report)')
     _add_config_options(p)
     p.set_defaults(handler=cmd_sweep)
+
+    from .offline.study.commands import add_parsers
+    add_parsers(sub)
 
     p = sub.add_parser('bench', help='time evaluation and controller steps')
     p.add_argument('--json', metavar='FILE')
@@ -469,6 +481,17 @@ def _attach_negative_values(argv: list[str]) -> list[str]:
 
 
 def _what_was_recorded(args: argparse.Namespace) -> str:
+    if args.command in ('study', 'sweep', 'robustness') and getattr(args, 'out', None):
+        from .offline.study.store import load_results
+        try:
+            done = len(load_results(args.out))
+        except Exception:    # noqa: B902 - a part being written when it stopped
+            done = 0
+        if done and args.command == 'study':
+            return (f'{done} finished runs are kept in {args.out} (baxter_ctrl study '
+                    '--resume finishes it)')
+        if done:
+            return f'{done} finished runs are kept in {args.out}'
     bag = getattr(args, 'bag', None) if args.command in ('simulate', 'demo') else None
     if bag and (Path(bag) / 'metadata.yaml').is_file():
         return f'what was recorded is closed and readable: {bag}'

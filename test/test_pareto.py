@@ -70,11 +70,12 @@ def test_jobs_below_one_are_refused(capsys, jobs):
 
 def test_jobs_are_capped_at_the_number_of_runs(monkeypatch):
     started = []
-    real_pool = pareto.multiprocessing.Pool
 
-    def pool(processes, **kwargs):
-        started.append(processes)
-        return real_pool(processes, **kwargs)
-    monkeypatch.setattr(pareto.multiprocessing, 'Pool', pool)
+    class Recording(pareto.DaskEngine):
+        def __enter__(self):
+            started.append(self.workers)
+            return super().__enter__()
+    monkeypatch.setattr(pareto, 'DaskEngine', Recording)
     result = sweep(default_config(duration=0.05), [0.0, 1.0], jobs=1000)
-    assert started == [2] and len(result['points']) == 2
+    # three runs: the QP at both alphas and the closed form
+    assert started == [3] and len(result['points']) == 2

@@ -1,18 +1,22 @@
-"""``baxter_ctrl sweep``: one simulation per alpha, the (W_M, W_C) Pareto front (paper Fig. 7)."""
+"""
+``baxter_ctrl sweep``: one simulation per alpha, the (W_M, W_C) Pareto front (paper Fig. 7).
+
+The sweep is a study (`study.run_study`): the QP at every alpha and the closed form once,
+on the synchronous plant, on Dask workers (or in this process for ``jobs=1``).
+"""
 
 from __future__ import annotations
 
 import math
-import multiprocessing
-import os
 from pathlib import Path
-import signal
 
 import numpy as np
 
-from .simulation import control_steps, simulate
+from .simulation import control_steps
+from .study import DaskEngine, load_spec, run_study, SerialEngine, StudySpec
+from .study.run import raise_for_failures
 from ..errors import InvalidParameter
-from ..params import ControllerConfig
+from ..params import ControllerConfig, SPECS
 
 MAX_RUNS = 10_001
 """The most alphas one sweep runs (a STEP of 1e-4 over [0, 1])."""
@@ -50,52 +54,49 @@ def non_dominated(points: np.ndarray) -> np.ndarray:
     return ~np.any(ge & gt, axis=1)
 
 
-def _run_alpha(args: tuple[ControllerConfig, float]) -> dict:
-    config, alpha = args
-    report = simulate(config.with_values(alpha=alpha), 'qp')
-    return {'alpha': alpha, 'W_M': report.W_M, 'W_C': report.W_C,
-            'fallbacks': report.fallbacks, 'max_abs_error_mm': report.max_abs_error_mm}
-
-
-def _quiet_worker() -> None:
-    """Leave Ctrl-C to the parent (which stops the pool) and SIGTERM at its default."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def sweep(config: ControllerConfig, alphas: list[float], jobs: int | None = None) -> dict:
+def sweep_spec(config: ControllerConfig, alphas: list[float]) -> StudySpec:
     """
-    Run the QP for every alpha (in ``jobs`` processes) and classify the pairs.
+    Return the sweep as a study: the QP at every alpha, and the closed form once.
+
+    The configuration enters as its values that differ from the defaults (so the spec
+    as run is complete without the file it came from).
+    """
+    fixed = {name: value for name, value in config.as_dict().items()
+             if value != SPECS[name].default and name not in ('alpha', 'controller')}
+    return load_spec({**fixed, 'plants': ['synchronous'],
+                      'grid': [{'controller': ['qp'], 'alpha': list(alphas)},
+                               {'controller': ['closed_form']}]})
+
+
+def sweep(config: ControllerConfig, alphas: list[float], jobs: int | None = None,
+          out: str | Path | None = None) -> dict:
+    """
+    Run the QP for every alpha (on ``jobs`` Dask workers) and classify the pairs.
 
     ``jobs`` (default: the number of cores) must be >= 1 and is capped at the number of
-    runs. On Ctrl-C the workers are stopped and `KeyboardInterrupt` reaches the caller,
-    with no worker tracebacks.
+    runs; 1 runs them in this process. ``out``: also keep the runs as a study directory
+    (``results.parquet``, ``spec.yaml``). On Ctrl-C the workers are stopped and
+    `KeyboardInterrupt` reaches the caller, with no worker tracebacks.
     """
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise InvalidParameter(f'--jobs must be a whole number >= 1, got {jobs!r}')
     if not alphas:
         raise InvalidParameter('the sweep needs at least one alpha')
     control_steps(config)                     # refuse a run shorter than a period up front
-    tasks = [(config, a) for a in alphas]
-    jobs = min(jobs or os.cpu_count() or 1, len(tasks))
-    if jobs == 1:
-        points = [_run_alpha(task) for task in tasks]
-    else:
-        pool = multiprocessing.Pool(jobs, initializer=_quiet_worker)
-        try:
-            points = pool.map(_run_alpha, tasks)
-        except BaseException:
-            pool.terminate()
-            raise
-        finally:
-            pool.close()
-            pool.join()
+    spec = sweep_spec(config, alphas)
+    engine = SerialEngine() if jobs == 1 else DaskEngine(workers=jobs)
+    study = run_study(spec, out, engine, max_runs=MAX_RUNS + 1)
+    raise_for_failures(study)
+    qp = [r for r in study.rows if r['controller'] == 'qp']
+    closed = next(r for r in study.rows if r['controller'] == 'closed_form')
+    points = [{'alpha': r['alpha'], 'W_M': r['W_M'], 'W_C': r['W_C'],
+               'fallbacks': r['fallbacks'], 'max_abs_error_mm': r['max_abs_error_mm']}
+              for r in qp]
     front = non_dominated(np.array([[p['W_M'], p['W_C']] for p in points]))
     for point, keep in zip(points, front):
         point['dominated'] = not bool(keep)
-    closed = simulate(config, 'closed_form')
     return {'points': points, 'non_dominated_count': int(front.sum()),
-            'closed_form': {'W_M': closed.W_M, 'W_C': closed.W_C},
+            'closed_form': {'W_M': closed['W_M'], 'W_C': closed['W_C']},
             'scaling': config.scaling, 'dt_s': config.dt_s}
 
 

@@ -5,22 +5,22 @@ The matrix {closed_form, qp} x {config/controller.yaml, config/paper.yaml} x
 {synchronous kinematic (`simulate`), kinematic on its own 100 Hz clock with 2 ms latency,
 dynamic (MuJoCo) with 2 ms latency (`simulate_plant`)}, each on the configuration's
 trajectory (the paper's 40 s figure-8 in both files). Every figure is computed from the
-states the plant reached. Runs go to ``jobs`` processes; progress is one line per run.
+states the plant reached. The matrix is a study (`study.run_study`) on ``jobs`` Dask
+workers; progress is one line per run.
 """
 
 from __future__ import annotations
 
-from concurrent.futures import as_completed, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 import sys
 from typing import Callable, Iterable
 
-from .closed_loop import PlantTiming, simulate_plant
-from .simulation import simulate
-from ..interface import SIMULATION_PLANTS, SYNCHRONOUS
-from ..params import load_config
-from ..resources import config_path
+from .closed_loop import PlantTiming
+from .study import DaskEngine, load_spec, run_study, SerialEngine, StudySpec
+from .study.run import raise_for_failures
+from .study.spec import TIMING_KEYS
+from ..interface import SIMULATION_PLANTS
 
 CONTROLLERS = ('closed_form', 'qp')
 CONFIGS = ('controller.yaml', 'paper.yaml')
@@ -51,38 +51,50 @@ def cases(controllers: Iterable[str] = CONTROLLERS, configs: Iterable[str] = CON
     return [Case(c, f, p) for f in configs for c in controllers for p in plants]
 
 
-def run_case(case: Case, timing: PlantTiming = PlantTiming()) -> dict:
-    """Run one cell; return its row (the report's summary plus the cell's names)."""
-    path = Path(case.config)
-    config = load_config(path if path.exists() else config_path(case.config))
-    if case.plant == SYNCHRONOUS:
-        report = simulate(config, case.controller)
-    else:
-        report = simulate_plant(config, case.controller, case.plant, timing)
-    return {'controller': case.controller, 'config': case.config, 'plant': case.plant,
-            **report.summary()}
+def matrix_spec(matrix: list[Case], timing: PlantTiming = PlantTiming()) -> StudySpec:
+    """Return the matrix as a study: configs x controllers x plants at one plant timing."""
+    def unique(values):
+        return list(dict.fromkeys(values))
+    return load_spec({
+        'config': unique(c.config for c in matrix),
+        'grid': {'controller': unique(c.controller for c in matrix)},
+        'plants': unique(c.plant for c in matrix),
+        'plant': {key: [getattr(timing, name)] for key, name in TIMING_KEYS.items()},
+        'seeds': [timing.seed]})
 
 
 def run_matrix(matrix: list[Case], jobs: int = 1, timing: PlantTiming = PlantTiming(),
-               progress: Callable[[int, int, dict], None] | None = None) -> list[dict]:
-    """Run every cell (in ``jobs`` processes); return the rows in ``matrix`` order."""
-    rows: list[dict | None] = [None] * len(matrix)
-    jobs = max(1, min(jobs, len(matrix)))
-    if jobs == 1:
-        for i, case in enumerate(matrix):
-            rows[i] = run_case(case, timing)
-            if progress:
-                progress(i + 1, len(matrix), rows[i])
-        return rows
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(run_case, case, timing): i for i, case in enumerate(matrix)}
-        done = 0
-        for future in as_completed(futures):
-            rows[futures[future]] = future.result()
-            done += 1
-            if progress:
-                progress(done, len(matrix), rows[futures[future]])
-    return rows
+               progress: Callable[[int, int, dict], None] | None = None,
+               out: str | Path | None = None) -> list[dict]:
+    """
+    Run every cell (on ``jobs`` Dask workers; 1: in this process); rows in ``matrix`` order.
+
+    Each row is the cell's names and its report's summary. ``out``: also keep the runs
+    as a study directory (``results.parquet``, ``spec.yaml``).
+    """
+    spec = matrix_spec(matrix, timing)
+    given = list(dict.fromkeys(c.config for c in matrix))
+    as_run = dict(zip(given, spec.configs))    # a path given relative is run absolute
+    names = {(as_run[c.config], c.controller, c.plant): c for c in matrix}
+    rows: dict[Case, dict] = {}
+
+    def row_of(result) -> dict:
+        s = result.settings
+        case = names[(s['config'], s['controller'], s['plant'])]
+        row = {'controller': case.controller, 'config': case.config, 'plant': case.plant,
+               **(result.summary or {})}
+        if result.summary is not None:
+            rows[case] = row
+        return row
+
+    def count(result) -> None:
+        row = row_of(result)
+        if progress is not None and result.summary is not None:
+            progress(len(rows), len(names), row)
+    engine = SerialEngine() if jobs <= 1 else DaskEngine(workers=jobs)
+    study = run_study(spec, out, engine, progress=count)
+    raise_for_failures(study)
+    return [rows[case] for case in matrix]
 
 
 def format_table(rows: list[dict]) -> str:

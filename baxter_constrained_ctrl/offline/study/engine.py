@@ -38,7 +38,7 @@ class SerialEngine:
     def __exit__(self, *exc) -> None:
         return None
 
-    def map(self, cases: Iterable[RunCase]) -> Iterator[RunResult]:
+    def run(self, cases: Iterable[RunCase]) -> Iterator[RunResult]:
         """Yield the result of each case in turn."""
         for case in cases:
             yield run_case(case)
@@ -103,7 +103,7 @@ class DaskEngine:
                     pass
         self.client = self.cluster = None
 
-    def map(self, cases: Iterable[RunCase]) -> Iterator[RunResult]:
+    def run(self, cases: Iterable[RunCase]) -> Iterator[RunResult]:
         """Submit every case; yield each result as its run finishes."""
         from distributed import as_completed
         cases = list(cases)

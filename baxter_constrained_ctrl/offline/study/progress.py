@@ -27,6 +27,10 @@ class Progress:
         self._shown = 0.0
         self._step = max(1, (total - already) // 10)
 
+    def start(self) -> None:
+        """Start the clock of the rate (when the engine is up)."""
+        self.started = time.monotonic()
+
     def __call__(self, result: RunResult) -> None:
         """Count ``result``; redraw at most 5 times a second (or print every tenth)."""
         self.done += 1

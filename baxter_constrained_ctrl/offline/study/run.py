@@ -20,8 +20,13 @@ from .engine import DaskEngine, SerialEngine
 from .runner import RunResult
 from .spec import MAX_RUNS, StudySpec
 from .store import ResultStore
+from ...errors import BaxterCtrlError
 
 Engine = SerialEngine | DaskEngine
+
+
+class RunFailed(BaxterCtrlError):
+    """A run of a sweep or a matrix raised: the table it belongs to cannot be made."""
 
 
 @dataclass
@@ -45,17 +50,19 @@ class StudyResult:
 def run_study(spec: StudySpec, out: str | Path | None = None, engine: Engine | None = None,
               resume: bool = False, max_runs: int = MAX_RUNS,
               progress: Callable[[RunResult], None] | None = None,
-              before_start: Callable[[int, int], None] | None = None) -> StudyResult:
+              before_start: Callable[[int, int], None] | None = None,
+              on_ready: Callable[[], None] | None = None) -> StudyResult:
     """
     Run every run of ``spec`` on ``engine`` (default: a `LocalCluster`, one worker per core).
 
     ``out``: the study's directory (rows written as they finish; None keeps them in
     memory only). ``before_start(todo, done)`` is called once everything is checked,
-    before the engine starts. A local cluster gets at most one worker per run.
+    before the engine starts, ``on_ready()`` once it has started. A local cluster gets at
+    most one worker per run.
     """
     cases = expand(spec, max_runs)
     store = ResultStore(out) if out is not None else None
-    finished = store.open(spec.as_dict(), resume) if store is not None else set()
+    finished = store.begin(spec.as_dict(), resume) if store is not None else set()
     todo = [case for case in cases if case.run not in finished]
     engine = engine if engine is not None else DaskEngine()
     if isinstance(engine, DaskEngine) and engine.scheduler is None:
@@ -68,7 +75,9 @@ def run_study(spec: StudySpec, out: str | Path | None = None, engine: Engine | N
     if todo:
         with engine:
             ready = time.perf_counter()
-            for result in engine.map(todo):
+            if on_ready is not None:
+                on_ready()
+            for result in engine.run(todo):
                 if store is not None:
                     store.add(result.row())
                 results.append(result)
@@ -86,3 +95,13 @@ def run_study(spec: StudySpec, out: str | Path | None = None, engine: Engine | N
                        directory=store.directory if store else None, resumed=len(finished),
                        startup_s=ready - started,
                        failed=[r for r in results if r.error is not None])
+
+
+def raise_for_failures(study: StudyResult) -> None:
+    """Raise `RunFailed` naming the first failed run and its error, if any run failed."""
+    if study.failed:
+        first = study.failed[0]
+        settings = ', '.join(f'{k}={v}' for k, v in first.settings.items() if v is not None)
+        where = f'; the rows are in {study.directory}' if study.directory else ''
+        raise RunFailed(f'{len(study.failed)} of {len(study.cases)} runs failed, the first '
+                        f'({settings}): {first.error}{where}')

@@ -195,7 +195,12 @@ def _bound(value: Any) -> float | None:
 
 
 def resolve_config(name: str, base_dir: str | Path | None = None) -> Path:
-    """Return the file of ``config``: a path (relative to ``base_dir``, then the current directory) or a name in the package's config/."""
+    """
+    Return the file of ``config``: a path or a name in the package's ``config/``.
+
+    A relative path is looked up beside the spec (``base_dir``), then in the current
+    directory; ``NAME`` and ``config/NAME`` also find the package's own files.
+    """
     candidates = [Path(name)] if Path(name).is_absolute() else (
         [Path(base_dir) / name] if base_dir is not None else []) + [Path(name)]
     for path in candidates:

@@ -46,7 +46,7 @@ class ResultStore:
         self.directory = Path(directory)
         self.parts = self.directory / PARTS
 
-    def open(self, spec: Mapping[str, Any], resume: bool) -> set[int]:
+    def begin(self, spec: Mapping[str, Any], resume: bool) -> set[int]:
         """
         Create or reopen the directory for ``spec``; return the runs already finished.
 
@@ -67,6 +67,9 @@ class ResultStore:
             return self.finished_runs()
         if resume:
             raise InvalidSpec(f'--resume: {spec_file} does not exist; nothing to resume')
+        if self.directory.is_dir() and any(self.directory.iterdir()):
+            raise InvalidSpec(f'{self.directory} is not empty and holds no study; give a new '
+                              'or empty directory')
         self.directory.mkdir(parents=True, exist_ok=True)
         tmp = spec_file.with_name('.spec.yaml.tmp')
         tmp.write_text(yaml.safe_dump(dict(spec), sort_keys=False))
