@@ -10,7 +10,7 @@ report: it is recorded, not lost.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import os
 import socket
 import time
@@ -19,7 +19,7 @@ from typing import Any, Mapping
 
 from .design import RunCase
 from ..closed_loop import simulate_plant
-from ..simulation import simulate
+from ..simulation import RunReport, simulate, step_time_summary
 
 TIMING_FIELDS = ('wall_time_s', 'cpu_time_s', 'worker')
 """Columns that say where and how long a run ran: they differ between workers."""
@@ -45,7 +45,7 @@ class RunResult:
         field that is also a setting (``alpha``, ``controller``) appears once.
         """
         row: dict[str, Any] = {'run': self.run, **self.settings}
-        for key, value in (self.summary or {}).items():
+        for key, value in (self.summary or empty_summary()).items():
             if isinstance(value, Mapping):
                 row.update({f'{key.removesuffix("_ms")}_{k}_ms'
                             if key.endswith('_ms') else f'{key}_{k}': v
@@ -55,6 +55,13 @@ class RunResult:
         row.update(error=self.error, wall_time_s=self.wall_time_s,
                    cpu_time_s=self.cpu_time_s, worker=self.worker)
         return row
+
+
+def empty_summary() -> dict[str, Any]:
+    """Return a report summary with every field None: the row of a run that failed."""
+    out: dict[str, Any] = {f.name: None for f in fields(RunReport) if f.name != 'records'}
+    out['step_time_ms'] = dict.fromkeys(step_time_summary([0.0]))
+    return out
 
 
 def run_case(case: RunCase) -> RunResult:
