@@ -40,6 +40,8 @@ requirements = [
     'matplotlib',
     'mujoco',
     'viser>=1.0,<2',          # baxter_ctrl view: the run in a browser (3-D, slider)
+    'dask[distributed]>=2024.1',   # baxter_ctrl study, sweep, robustness: runs on Dask
+    'pyarrow',                # a study's rows as Parquet
 ]
 
 test_requirements = [

@@ -84,7 +84,12 @@ class DaskEngine:
             where = self.scheduler or 'a local cluster'
             raise EngineError(f'cannot start or reach {where}: {exc}') from None
         try:
-            self.client.register_plugin(WorkerSetup(self.scheduler is None))
+            plugin = WorkerSetup(self.scheduler is None)
+            register = getattr(self.client, 'register_plugin', None)   # distributed >= 2023.9
+            if register is None:
+                self.client.register_worker_plugin(plugin)
+            else:
+                register(plugin)
         except Exception as exc:     # noqa: B902 - whatever the workers raised
             self.__exit__()
             raise EngineError(
