@@ -38,9 +38,15 @@ def cmd_study(args: argparse.Namespace) -> int:
                       progress=lambda result: shown['progress'](result),
                       before_start=before_start, on_ready=lambda: shown['progress'].start())
     print(f'{len(study.results)} runs ({len(study.failed)} failed) in '
-          f'{study.wall_time_s:.1f} s on {study.workers} workers'
+          f'{study.wall_time_s:.1f} s on {study.workers} '
+          + ('worker' if study.workers == 1 else 'workers')
           + (f', {study.resumed} done before' if study.resumed else '')
           + f'; rows: {study.directory / RESULTS}')
+    if study.results:
+        print(f'engine: started in {study.startup_s:.1f} s; a run took {study.mean_run_s:.3f} '
+              f's, and its worker {study.outside_runs_s * 1e3:.1f} ms more outside it '
+              f'({study.outside_runs_s / max(study.mean_run_s, 1e-12):.1%}: overhead, and '
+              'waiting for the last runs)')
     print(_report(study.directory, None, args.plot))
     return 1 if any(row.get('error') for row in study.rows) else 0
 

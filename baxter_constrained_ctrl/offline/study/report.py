@@ -179,13 +179,22 @@ def plot_groups(groups: list[Group], varied: list[str], directory: str | Path) -
         front = sorted(group.front, key=lambda s: s.W_M)
         ax.plot([s.W_M for s in front], [s.W_C for s in front], 'o-', color='tab:red',
                 label=f'non-dominated ({len(front)})')
-        for s in front[:: max(1, len(front) // 12)]:
-            ax.annotate(', '.join(f'{k}={_fmt(s.values[k])}' for k in labelled),
-                        (s.W_M, s.W_C), textcoords='offset points', xytext=(4, 4),
-                        fontsize=6)
+        # label the front where labels do not pile up: at least 6 % of the axes apart
+        drawn = [s for s in group.settings if not np.isnan(s.W_M)]
+        span = np.ptp([[s.W_M, s.W_C] for s in drawn], axis=0) + 1e-12 if drawn else 1.0
+        last = None
+        for s in front:
+            here = np.array([s.W_M, s.W_C]) / span
+            if last is None or np.linalg.norm(here - last) > 0.06:
+                ax.annotate(', '.join(f'{k}={_fmt(s.values[k])}' for k in labelled),
+                            (s.W_M, s.W_C), textcoords='offset points', xytext=(4, 4),
+                            fontsize=6)
+                last = here
         ax.set_xlabel('W_M = Σ w_M T')
         ax.set_ylabel('W_C = Σ w_C T')
-        ax.set_title(group.title(), fontsize=8, wrap=True)
+        bounds = sorted({s.error_bound_mm for s in group.settings})
+        bound = f'{bounds[0]:g} mm' if len(bounds) == 1 else 'each run\'s'
+        ax.set_title(f'{group.title()}\nerror bound (settled max |e|): {bound}', fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()

@@ -46,6 +46,26 @@ class StudyResult:
     """Of ``wall_time_s``, the time the engine took to start (a cluster's workers)."""
     failed: list[RunResult] = field(default_factory=list)
 
+    @property
+    def outside_runs_s(self) -> float:
+        """
+        Return the worker time per run spent outside the runs [s].
+
+        ``(workers (wall - startup) - sum of the runs' wall times) / runs``: the engine's
+        overhead (scheduling, transfer, the rows written), plus, with several workers,
+        the time some waited at the end for the last runs.
+        """
+        if not self.results:
+            return 0.0
+        busy = sum(r.wall_time_s for r in self.results if r.wall_time_s == r.wall_time_s)
+        return ((self.wall_time_s - self.startup_s) * self.workers - busy) / len(self.results)
+
+    @property
+    def mean_run_s(self) -> float:
+        """Return the mean wall time of this call's runs [s]."""
+        times = [r.wall_time_s for r in self.results if r.wall_time_s == r.wall_time_s]
+        return sum(times) / len(times) if times else 0.0
+
 
 def run_study(spec: StudySpec, out: str | Path | None = None, engine: Engine | None = None,
               resume: bool = False, max_runs: int = MAX_RUNS,
