@@ -193,7 +193,7 @@ def plot_groups(groups: list[Group], varied: list[str], directory: str | Path) -
         ax.set_xlabel('W_M = Σ w_M T')
         ax.set_ylabel('W_C = Σ w_C T')
         bounds = sorted({s.error_bound_mm for s in group.settings})
-        bound = f'{bounds[0]:g} mm' if len(bounds) == 1 else 'each run\'s'
+        bound = f'{bounds[0]:g} mm' if len(bounds) == 1 else "each run's"
         ax.set_title(f'{group.title()}\nerror bound (settled max |e|): {bound}', fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
