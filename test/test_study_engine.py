@@ -176,3 +176,12 @@ def test_a_killed_study_resumes_the_missing_runs_only(cluster, tmp_path):
     by_run = {r['run']: r for r in rows}
     assert all(by_run[r['run']] == r for r in kept)     # the kept rows were not run again
     assert not (out / PARTS).exists()
+
+
+def test_workers_are_for_the_local_cluster_only():
+    from baxter_constrained_ctrl.offline.study import EngineError
+    with pytest.raises(EngineError, match='--workers applies to the local cluster; the '
+                       'cluster at tcp://127.0.0.1:8786 has the workers it was started with'):
+        DaskEngine('tcp://127.0.0.1:8786', 2)
+    with pytest.raises(EngineError, match='--workers must be a whole number >= 1, got 0'):
+        DaskEngine(workers=0)

@@ -96,7 +96,11 @@ class DaskEngine:
                 f'the workers cannot run baxter_constrained_ctrl ({type(exc).__name__}: '
                 f'{exc}); install the package where they run (doc/studies.md)') from None
         if self.scheduler is not None:
-            self.workers = len(self.client.scheduler_info(n_workers=-1)['workers'])
+            try:
+                info = self.client.scheduler_info(n_workers=-1)   # all of them, not 5
+            except TypeError:                                     # distributed < 2025
+                info = self.client.scheduler_info()
+            self.workers = len(info['workers'])
         return self
 
     def __exit__(self, *exc) -> None:

@@ -93,7 +93,13 @@ def run_study(spec: StudySpec, out: str | Path | None = None, engine: Engine | N
     results: list[RunResult] = []
     ready = started
     if todo:
-        with engine:
+        try:
+            engine.__enter__()
+        except BaseException:
+            if store is not None and not finished and not resume:
+                store.abandon()          # nothing ran: the directory is as it was
+            raise
+        try:
             ready = time.perf_counter()
             if on_ready is not None:
                 on_ready()
@@ -103,6 +109,8 @@ def run_study(spec: StudySpec, out: str | Path | None = None, engine: Engine | N
                 results.append(result)
                 if progress is not None:
                     progress(result)
+        finally:
+            engine.__exit__(None, None, None)
     wall = time.perf_counter() - started
     results.sort(key=lambda r: r.run)
     if store is not None:

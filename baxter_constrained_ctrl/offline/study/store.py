@@ -45,6 +45,7 @@ class ResultStore:
     def __init__(self, directory: str | Path) -> None:
         self.directory = Path(directory)
         self.parts = self.directory / PARTS
+        self.created = False
 
     def begin(self, spec: Mapping[str, Any], resume: bool) -> set[int]:
         """
@@ -70,11 +71,21 @@ class ResultStore:
         if self.directory.is_dir() and any(self.directory.iterdir()):
             raise InvalidSpec(f'{self.directory} is not empty and holds no study; give a new '
                               'or empty directory')
+        self.created = not self.directory.exists()
         self.directory.mkdir(parents=True, exist_ok=True)
         tmp = spec_file.with_name('.spec.yaml.tmp')
         tmp.write_text(yaml.safe_dump(dict(spec), sort_keys=False))
         os.replace(tmp, spec_file)
         return set()
+
+    def abandon(self) -> None:
+        """Undo `begin` of a new study that ran nothing: spec.yaml, and DIR if it made it."""
+        (self.directory / SPEC).unlink(missing_ok=True)
+        if self.created:
+            try:
+                self.directory.rmdir()
+            except OSError:
+                pass
 
     def add(self, row: Mapping[str, Any]) -> None:
         """Write one finished run's row (atomically, as its own part)."""
