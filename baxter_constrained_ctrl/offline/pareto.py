@@ -15,8 +15,9 @@ import numpy as np
 from .simulation import control_steps
 from .study import DaskEngine, load_spec, run_study, SerialEngine, StudySpec
 from .study.run import raise_for_failures
+from .study.spec import SCHEMA
 from ..errors import InvalidParameter
-from ..params import ControllerConfig, SPECS
+from ..params import ControllerConfig
 
 MAX_RUNS = 10_001
 """The most alphas one sweep runs (a STEP of 1e-4 over [0, 1])."""
@@ -62,7 +63,7 @@ def sweep_spec(config: ControllerConfig, alphas: list[float]) -> StudySpec:
     as run is complete without the file it came from).
     """
     fixed = {name: value for name, value in config.as_dict().items()
-             if value != SPECS[name].default and name not in ('alpha', 'controller')}
+             if value != SCHEMA[name].default and name not in ('alpha', 'controller')}
     return load_spec({**fixed, 'plants': ['synchronous'],
                       'grid': [{'controller': ['qp'], 'alpha': list(alphas)},
                                {'controller': ['closed_form']}]})

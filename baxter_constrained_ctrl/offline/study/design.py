@@ -17,11 +17,11 @@ import warnings
 
 import numpy as np
 
-from .spec import InvalidSpec, MAX_RUNS, Sample, StudySpec, TIMING_KEYS
+from .spec import InvalidSpec, MAX_RUNS, Sample, SCHEMA, StudySpec, TIMING_KEYS
 from ..closed_loop import PlantTiming
 from ..simulation import control_steps
 from ...errors import InvalidParameter
-from ...params import ControllerConfig, load_config, SPECS
+from ...params import ControllerConfig, load_config
 
 DELTA_TOLERANCE = 0.05
 """Default error bound: a run holds it when its settled max |e| <= (1 + this) delta."""
@@ -67,7 +67,7 @@ def sample_design(sample: Sample) -> list[dict[str, Any]]:
         point = {}
         for (name, (lo, hi)), u in zip(sample.ranges.items(), row):
             value = lo + float(u) * (hi - lo)
-            point[name] = int(round(value)) if isinstance(SPECS[name].default, int) \
+            point[name] = int(round(value)) if isinstance(SCHEMA[name].default, int) \
                 else float(value)
         points.append(point)
     return points

@@ -15,7 +15,7 @@ import logging
 import os
 import signal
 import threading
-from typing import Iterable, Iterator
+from typing import Any, Iterable, Iterator
 import uuid
 
 from .design import RunCase
@@ -30,7 +30,7 @@ class EngineError(BaxterCtrlError):
 class SerialEngine:
     """Every run in this process, one after the other (the reference for the others)."""
 
-    workers = 1
+    workers: int = 1
 
     def __enter__(self) -> 'SerialEngine':
         return self
@@ -46,6 +46,12 @@ class SerialEngine:
 
 class DaskEngine:
     """A study on Dask: a `LocalCluster` of ``workers`` processes, or ``scheduler``'s."""
+
+    scheduler: str | None
+    workers: int | None
+    """Local: the worker processes to start; a scheduler's: its workers once connected."""
+    cluster: Any
+    client: Any
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
         if scheduler is not None and workers is not None:

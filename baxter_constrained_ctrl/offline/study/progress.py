@@ -17,6 +17,11 @@ class Progress:
     in the rate.
     """
 
+    total: int
+    already: int
+    done: int
+    failed: int
+
     def __init__(self, total: int, already: int = 0, stream: TextIO | None = None,
                  label: str = 'study') -> None:
         self.total, self.already, self.label = total, already, label

@@ -26,7 +26,7 @@ import yaml
 
 from ..closed_loop import PlantTiming
 from ...errors import InvalidParameter
-from ...params import SPECS, validate
+from ...params import CONTROLLER_PARAMETERS, validate
 from ...resources import config_path, share_directory
 
 PLANT_NAMES = ('synchronous', 'kinematic', 'dynamic')
@@ -37,6 +37,8 @@ TIMING_KEYS = {'publish_rate': 'publish_rate_hz', 'latency': 'latency_s',
 """The spec's ``plant:`` keys and the `PlantTiming` field each sets."""
 SAMPLE_METHODS = ('sobol', 'lhs', 'random')
 STUDY_KEYS = ('config', 'plants', 'plant', 'grid', 'sample', 'seeds', 'error_bound_mm')
+SCHEMA = {spec.name: spec for spec in CONTROLLER_PARAMETERS}
+"""The controller's parameters by name: what a spec may fix, vary or sample."""
 MAX_RUNS = 10_000
 """Default of ``--max-runs``: a larger design is refused before anything runs."""
 
@@ -125,13 +127,13 @@ def load_spec(document: Any, base_dir: str | Path | None = None) -> StudySpec:
     if not isinstance(document, dict) or not document:
         raise InvalidSpec('a study spec is a mapping with at least a grid, a sample or '
                           f'plants; got {document!r}')
-    unknown = [k for k in document if k not in STUDY_KEYS and k not in SPECS]
+    unknown = [k for k in document if k not in STUDY_KEYS and k not in SCHEMA]
     if unknown:
         raise InvalidSpec(f'unknown key {unknown[0]!r}: neither a study key '
                           f'({", ".join(STUDY_KEYS)}) nor a parameter; known parameters: '
-                          f'{", ".join(sorted(SPECS))}')
+                          f'{", ".join(sorted(SCHEMA))}')
     configs = _configs(document.get('config'), base_dir)
-    overrides = {k: _checked(k, v, k) for k, v in document.items() if k in SPECS}
+    overrides = {k: _checked(k, v, k) for k, v in document.items() if k in SCHEMA}
     plants = _names('plants', document.get('plants', ['synchronous']), PLANT_NAMES)
     seeds = tuple(_seed(s) for s in _list('seeds', document.get('seeds', [0])))
     _unique('seeds', seeds)
@@ -269,7 +271,7 @@ def _grids(value: Any) -> tuple[dict[str, tuple], ...]:
                               f'list of such mappings), got {grid!r}')
         checked = {}
         for name, levels in grid.items():
-            if name not in SPECS:
+            if name not in SCHEMA:
                 _checked(name, None, 'grid')       # the schema's message: unknown name
             values = [_checked(name, v, f'grid {name}') for v in _list(f'grid {name}', levels)]
             _unique(f'grid {name}', values)
@@ -297,7 +299,7 @@ def _sample(value: Any) -> Sample:
         raise InvalidSpec(f'sample ranges must map parameters to [low, high], got {ranges!r}')
     checked = {}
     for name, bounds in ranges.items():
-        spec = SPECS.get(name)
+        spec = SCHEMA.get(name)
         if spec is None:
             _checked(name, None, 'sample')
         if isinstance(spec.default, (bool, str, list)):

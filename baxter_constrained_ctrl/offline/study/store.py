@@ -42,6 +42,11 @@ def _write_atomic(table, path: Path) -> None:
 class ResultStore:
     """The rows of one study in ``directory``; `add` writes a row as its run finishes."""
 
+    directory: Path
+    parts: Path
+    created: bool
+    """`begin` made the directory (`abandon` then removes it)."""
+
     def __init__(self, directory: str | Path) -> None:
         self.directory = Path(directory)
         self.parts = self.directory / PARTS

@@ -21,8 +21,9 @@ class WorkerSetup(WorkerPlugin):
     process; a worker of a cluster started by hand keeps its Ctrl-C.
     """
 
-    name = 'baxter-constrained-ctrl-study'
-    idempotent = True
+    name: str = 'baxter-constrained-ctrl-study'
+    idempotent: bool = True
+    ignore_interrupt: bool
 
     def __init__(self, ignore_interrupt: bool = False) -> None:
         self.ignore_interrupt = ignore_interrupt
