@@ -28,7 +28,8 @@ def cmd_study(args: argparse.Namespace) -> int:
     shown: dict[str, Progress] = {}
 
     def before_start(todo: int, done: int) -> None:
-        where = args.scheduler or f'a local cluster of {engine.workers} workers'
+        where = args.scheduler or (f'a local cluster of {engine.workers} worker'
+                                   + ('s' if engine.workers > 1 else ''))
         print(f'study: {todo + done} runs' + (f', {done} done before, {todo} to run'
                                               if done else '') + f' on {where}',
               file=sys.stderr, flush=True)
