@@ -66,6 +66,7 @@ class DaskEngine:
         self.client = None
 
     def __enter__(self) -> 'DaskEngine':
+        import dask
         from distributed import Client, LocalCluster
         from .worker_setup import WorkerSetup
         try:
@@ -75,10 +76,13 @@ class DaskEngine:
                 main = threading.current_thread() is threading.main_thread()
                 previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
                 try:
-                    self.cluster = LocalCluster(
-                        n_workers=self.workers, threads_per_worker=1, processes=True,
-                        host='127.0.0.1', dashboard_address=None,
-                        silence_logs=logging.ERROR)
+                    # Dask's sampling profiler walks the run's stack every 10 ms: not
+                    # wanted here (the nannies hand this configuration to their workers)
+                    with dask.config.set({'distributed.worker.profile.enabled': False}):
+                        self.cluster = LocalCluster(
+                            n_workers=self.workers, threads_per_worker=1, processes=True,
+                            host='127.0.0.1', dashboard_address=None,
+                            silence_logs=logging.ERROR)
                 finally:
                     if main:
                         signal.signal(signal.SIGINT, previous)
