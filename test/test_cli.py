@@ -266,7 +266,11 @@ def test_an_interrupt_says_closed_and_readable_only_when_something_was_recorded(
 
 
 def sweep_workers(pid: int) -> dict[int, float]:
-    """Return {pid: CPU time [s]} of the children of ``pid`` that ignore SIGINT (the pool's)."""
+    """
+    Return {pid: CPU time [s]} of the children of ``pid`` that ignore SIGINT.
+
+    Those are the local Dask cluster's workers and multiprocessing's resource tracker.
+    """
     workers = {}
     for stat in Path('/proc').glob('[0-9]*/stat'):
         try:
@@ -289,9 +293,10 @@ def test_ctrl_c_in_a_sweep_prints_one_line():
         # a shell's background job ignores SIGINT, and Python keeps that: undo it
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
-        # imports done, both workers simulating (0.3 s of CPU each)
-        wait_until(lambda: len(sweep_workers(sweep_.pid)) == 2 and min(
-            sweep_workers(sweep_.pid).values()) >= 0.3, 60.0, 'two workers simulating')
+        # both workers simulating: past their start-up (imports, kernels: about 2 s of
+        # CPU each), 3 s of CPU each
+        wait_until(lambda: sum(cpu >= 3.0 for cpu in sweep_workers(sweep_.pid).values()) >= 2,
+                   60.0, 'two workers simulating')
     finally:
         os.killpg(sweep_.pid, signal.SIGINT)    # what a terminal's Ctrl-C does: the group
     _, err = sweep_.communicate(timeout=60)

@@ -17,6 +17,7 @@ from .study import DaskEngine, load_spec, run_study, SerialEngine, StudySpec
 from .study.run import raise_for_failures
 from .study.spec import SCHEMA
 from ..errors import InvalidParameter
+from ..interface import SYNCHRONOUS
 from ..params import ControllerConfig
 
 MAX_RUNS = 10_001
@@ -64,7 +65,7 @@ def sweep_spec(config: ControllerConfig, alphas: list[float]) -> StudySpec:
     """
     fixed = {name: value for name, value in config.as_dict().items()
              if value != SCHEMA[name].default and name not in ('alpha', 'controller')}
-    return load_spec({**fixed, 'plants': ['synchronous'],
+    return load_spec({**fixed, 'plants': [SYNCHRONOUS],
                       'grid': [{'controller': ['qp'], 'alpha': list(alphas)},
                                {'controller': ['closed_form']}]})
 

@@ -17,12 +17,10 @@ from .report import analyse, design_parameters_of, format_report, plot_groups
 from .run import run_study
 from .spec import MAX_RUNS, read_spec_file
 from .store import load_results, load_spec_as_run, RESULTS
-from ...outputs import check_output_directory
 
 
 def cmd_study(args: argparse.Namespace) -> int:
     """Run a study; exit 1 if a run failed (its row holds the error)."""
-    check_output_directory(args.out, '--out')
     spec = read_spec_file(args.spec)
     engine = DaskEngine(args.scheduler, args.workers)
     shown: dict[str, Progress] = {}

@@ -21,6 +21,7 @@ from .spec import InvalidSpec, MAX_RUNS, Sample, SCHEMA, StudySpec, TIMING_KEYS
 from ..closed_loop import PlantTiming
 from ..simulation import control_steps
 from ...errors import InvalidParameter
+from ...interface import SYNCHRONOUS
 from ...params import ControllerConfig, load_config
 
 DELTA_TOLERANCE = 0.05
@@ -86,7 +87,7 @@ def count_runs(spec: StudySpec) -> int:
               if spec.grids else 1)
     points *= spec.sample.n if spec.sample is not None else 1
     timed = len(timing_levels(spec)) * len(spec.seeds)
-    per_point = sum(1 if plant == 'synchronous' else timed for plant in spec.plants)
+    per_point = sum(1 if plant == SYNCHRONOUS else timed for plant in spec.plants)
     return len(spec.configs) * points * per_point
 
 
@@ -119,7 +120,7 @@ def _cases(spec: StudySpec) -> Iterator[RunCase]:
                      else config.delta * 1e3 * (1.0 + DELTA_TOLERANCE))
             columns = {'config': config_name, **point}
             for plant in spec.plants:
-                if plant == 'synchronous':
+                if plant == SYNCHRONOUS:
                     timings: list[PlantTiming | None] = [None]
                 else:
                     timings = [PlantTiming(**level, seed=seed)

@@ -19,7 +19,9 @@ from typing import Any, Mapping
 
 from .design import RunCase
 from ..closed_loop import simulate_plant
-from ..simulation import RunReport, simulate, step_time_summary
+from ..simulation import simulate
+from ...interface import SYNCHRONOUS
+from ...report import RunReport, step_time_summary
 
 TIMING_FIELDS = ('wall_time_s', 'cpu_time_s', 'worker')
 """Columns that say where and how long a run ran: they differ between workers."""
@@ -69,7 +71,7 @@ def run_case(case: RunCase) -> RunResult:
     started, cpu = time.perf_counter(), time.thread_time()
     summary, error = None, None
     try:
-        if case.plant == 'synchronous':
+        if case.plant == SYNCHRONOUS:
             report = simulate(case.config)
         else:
             report = simulate_plant(case.config, plant=case.plant, timing=case.timing)

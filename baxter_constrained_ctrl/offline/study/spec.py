@@ -26,10 +26,11 @@ import yaml
 
 from ..closed_loop import PlantTiming
 from ...errors import InvalidParameter
+from ...interface import SIMULATION_PLANTS, SYNCHRONOUS
 from ...params import CONTROLLER_PARAMETERS, validate
 from ...resources import config_path, share_directory
 
-PLANT_NAMES = ('synchronous', 'kinematic', 'dynamic')
+PLANT_NAMES = SIMULATION_PLANTS
 """``synchronous``: `simulate` (theta += theta_dot T); the others: `simulate_plant`."""
 TIMING_KEYS = {'publish_rate': 'publish_rate_hz', 'latency': 'latency_s',
                'jitter': 'jitter_s', 'command_latency': 'command_latency_s',
@@ -63,7 +64,7 @@ class StudySpec:
 
     configs: tuple[str | None, ...] = (None,)
     overrides: Mapping[str, Any] = field(default_factory=dict)
-    plants: tuple[str, ...] = ('synchronous',)
+    plants: tuple[str, ...] = (SYNCHRONOUS,)
     timing: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
     grids: tuple[Mapping[str, tuple], ...] = ()
     sample: Sample | None = None
@@ -134,7 +135,7 @@ def load_spec(document: Any, base_dir: str | Path | None = None) -> StudySpec:
                           f'{", ".join(sorted(SCHEMA))}')
     configs = _configs(document.get('config'), base_dir)
     overrides = {k: _checked(k, v, k) for k, v in document.items() if k in SCHEMA}
-    plants = _names('plants', document.get('plants', ['synchronous']), PLANT_NAMES)
+    plants = _names('plants', document.get('plants', [SYNCHRONOUS]), PLANT_NAMES)
     seeds = tuple(_seed(s) for s in _list('seeds', document.get('seeds', [0])))
     _unique('seeds', seeds)
     spec = StudySpec(
@@ -168,7 +169,7 @@ def _unique(key: str, values) -> None:
 
 def _checked(name: str, value: Any, where: str) -> Any:
     try:
-        return validate(name, value)
+        return validate(name, value, SCHEMA)
     except InvalidParameter as exc:
         raise InvalidSpec(f'{where}: {exc}') from None
 

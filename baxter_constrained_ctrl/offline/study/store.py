@@ -19,6 +19,12 @@ from typing import Any, Iterable, Mapping
 import yaml
 
 from .spec import InvalidSpec
+from ...errors import BaxterCtrlError
+
+
+class UnwritableOutput(BaxterCtrlError):
+    """The study directory cannot be created or written (found before any run)."""
+
 
 RESULTS = 'results.parquet'
 SPEC = 'spec.yaml'
@@ -77,10 +83,14 @@ class ResultStore:
             raise InvalidSpec(f'{self.directory} is not empty and holds no study; give a new '
                               'or empty directory')
         self.created = not self.directory.exists()
-        self.directory.mkdir(parents=True, exist_ok=True)
         tmp = spec_file.with_name('.spec.yaml.tmp')
-        tmp.write_text(yaml.safe_dump(dict(spec), sort_keys=False))
-        os.replace(tmp, spec_file)
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            tmp.write_text(yaml.safe_dump(dict(spec), sort_keys=False))
+            os.replace(tmp, spec_file)
+        except OSError as exc:
+            raise UnwritableOutput(f'--out {self.directory}: cannot write the study there '
+                                   f'({exc.strerror})') from None
         return set()
 
     def abandon(self) -> None:
