@@ -385,3 +385,41 @@ def test_the_mock_maps_names_honours_the_timeout_and_refuses_position_mode(run):
     np.testing.assert_allclose(run['velocity_at_0_5_s'], run['wanted_velocity'])
     assert 0.9 <= run['held_after_s'] <= 1.5
     assert not np.any(run['position_mode_velocity'])
+
+
+def test_after_lost_joint_states_and_an_e_stop_only_start_moves_the_arm_again(tmp_path):
+    # autostart on: the joint states stop for 0.3 s (the task pauses), the e-stop is
+    # pressed, the states come back, the e-stop is released and the robot enabled again:
+    # the controller stays idle, sending zeros, until ~/start
+    path = tmp_path / 'autostart.yaml'
+    path.write_text(yaml.safe_dump({
+        'controller_node': {'ros__parameters': {
+            'command_type': 'baxter_joint_command', 'controller': 'qp', 'autostart': True}},
+        'mock_baxter': {'ros__parameters': {'command_type': 'baxter_joint_command'}}}))
+    probe = Probe()
+    env = dict(os.environ)
+    mock = start_node('mock_baxter', path, env)
+    controller = start_node('controller_node', path, env)
+    try:
+        probe.spin_until(lambda: probe.last('mode') == 'tracking' and any(
+            np.any(m.command) for _, m in probe.commands), 60.0, 'tracking by autostart')
+        os.kill(mock.pid, signal.SIGSTOP)
+        time.sleep(0.3)                                  # the stimulus: no joint states
+        os.kill(mock.pid, signal.SIGCONT)
+        probe.set_mock(estop=True)
+        probe.spin_until(lambda: 'robot_disabled' in probe.last('faults'), 10.0,
+                         'robot_disabled after the e-stop')
+        probe.set_mock(estop=False)
+        released = probe.spin_until(lambda: probe.last('faults') == '', 10.0,
+                                    'the e-stop released, the robot enabled')
+        probe.spin(1.0)                                  # observed for 1 s: idle, zeros
+        after = probe.commands_between(released + IN_FLIGHT_S)
+        assert after and all(not np.any(m.command) for m in after)
+        assert probe.last('mode') == 'idle'
+        assert probe.trigger('start').success            # only this moves it again
+        probe.spin_until(lambda: any(np.any(m.command) for m in probe.commands_between(
+            time.monotonic() - 0.5)), 10.0, 'motion after ~/start')
+    finally:
+        for child in (controller, mock):
+            stop_node(child)
+        probe.close()
