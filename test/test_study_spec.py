@@ -13,7 +13,8 @@ def must_not_run(*_, **__):
 
 
 @pytest.mark.parametrize('document, message', [
-    ({'grid': {'alpah': [0.1]}}, "grid: unknown parameter 'alpah'; known parameters: allow_overload, alpha,"),
+    ({'grid': {'alpah': [0.1]}},
+     "grid: unknown parameter 'alpah'; known parameters: allow_overload, alpha,"),
     ({'alpah': 0.3}, "unknown key 'alpah': neither a study key (config, plants, plant, grid, "
      'sample, seeds, error_bound_mm) nor a parameter'),
     ({'grid': {'alpha': [0.5, 1.5]}}, 'grid alpha: alpha must be in [0, 1], got 1.5'),
