@@ -8,11 +8,11 @@ from .controllers.base import Controller, Gains
 from .controllers.closed_form import ClosedFormController
 from .controllers.limits import JointLimits
 from .controllers.qp import QPController, QPSettings
-from .errors import InvalidParameter, SingularConfiguration
+from .errors import InvalidParameter, shown, SingularConfiguration
 from .model.chain_constraint import ChainConstraint, ConstraintAnchor
 from .model.constrained_jacobian import ConstrainedArm, Evaluation
 from .model.kinematics import ArmModel, PointFrame
-from .params import ControllerConfig
+from .params import ControllerConfig, read_waypoints
 from .trajectory import Figure8, Hold, Trajectory, Waypoints
 
 
@@ -56,7 +56,7 @@ def build_controller(config: ControllerConfig, system: ConstrainedArm,
             gains_of(config), config.dt_s, system, speed_box=config.qp_speed_limit,
             qp_lambda=config.qp_lambda, qp_rho=config.qp_rho, scaling=config.scaling,
             singular_sigma_min_m=config.singular_sigma_min)
-    raise InvalidParameter(f'controller must be closed_form, qp or sqp, got {name!r}')
+    raise InvalidParameter(f'controller must be closed_form, qp or sqp, got {shown(name)}')
 
 
 def qp_settings(config: ControllerConfig, live: bool = False) -> QPSettings:
@@ -76,7 +76,12 @@ def constraint_anchor(config: ControllerConfig, system: ConstrainedArm,
 
 
 def build_trajectory(config: ControllerConfig, p0: np.ndarray) -> Trajectory:
-    """Build the trajectory of ``config``, relative to the tool position ``p0`` [m]."""
+    """
+    Build the trajectory of ``config``, relative to the tool position ``p0`` [m].
+
+    A waypoints file is read here: build it once and move it (`Trajectory.moved_to`) to
+    each start pose.
+    """
     p0 = np.array(p0, dtype=float)
     if config.trajectory == 'figure8':
         return Figure8(p0, tuple(config.figure8_amplitude), config.figure8_period,
@@ -85,7 +90,8 @@ def build_trajectory(config: ControllerConfig, p0: np.ndarray) -> Trajectory:
         return Hold(p0, config.duration)
     if not config.waypoints_file:
         raise InvalidParameter('trajectory is waypoints but waypoints_file is empty')
-    return Waypoints.from_file(p0, config.waypoints_file, config.waypoints_interpolation)
+    table = read_waypoints(config.waypoints_file)
+    return Waypoints(p0, table.times_s, table.offsets_m, config.waypoints_interpolation)
 
 
 def warm_up(config: ControllerConfig, system: ConstrainedArm) -> None:

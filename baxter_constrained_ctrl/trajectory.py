@@ -8,18 +8,16 @@ shape (3,), with time ``t`` [s] since the start; after ``duration_s`` it holds t
 
 from __future__ import annotations
 
-import csv
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, replace
 import math
-from pathlib import Path
 from typing import NamedTuple, Protocol
 
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
-import yaml
 
-from .errors import InvalidParameter
+from .errors import InvalidParameter, shown
 
 
 class Sample(NamedTuple):
@@ -36,6 +34,9 @@ class Trajectory(Protocol):
 
     def sample(self, t: float) -> Sample:
         """Return ``p_d(t), p_d'(t)``."""
+
+    def moved_to(self, p0: npt.ArrayLike) -> 'Trajectory':
+        """Return the same path relative to the tool position ``p0`` [m]."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,10 @@ class Figure8:
             velocity = np.zeros(3)
         return Sample(self.p0 + offset, velocity)
 
+    def moved_to(self, p0: npt.ArrayLike) -> 'Figure8':
+        """Return the same figure-8 relative to ``p0`` [m]."""
+        return replace(self, p0=np.array(p0, dtype=float))
+
 
 @dataclass(frozen=True)
 class Hold:
@@ -76,6 +81,10 @@ class Hold:
         """Return ``p0`` and zero velocity."""
         return Sample(self.p0.copy(), np.zeros(3))
 
+    def moved_to(self, p0: npt.ArrayLike) -> 'Hold':
+        """Return the hold of ``p0`` [m] for as long."""
+        return replace(self, p0=np.array(p0, dtype=float))
+
 
 class Waypoints:
     """
@@ -83,6 +92,7 @@ class Waypoints:
 
     The first waypoint must be at t = 0 with offset (0, 0, 0) so tracking starts where
     the tool is. Cubic interpolation is a clamped spline (zero velocity at both ends).
+    A file of them is read by `params.read_waypoints`.
     """
 
     duration_s: float
@@ -105,7 +115,7 @@ class Waypoints:
             raise InvalidParameter('waypoint times must be strictly increasing')
         if interpolation not in ('linear', 'cubic'):
             raise InvalidParameter(
-                f"waypoints_interpolation must be 'linear' or 'cubic', got {interpolation!r}")
+                f"waypoints_interpolation must be 'linear' or 'cubic', got {shown(interpolation)}")
         self.p0 = np.asarray(p0, dtype=float)
         self.times_s, self.offsets_m = times, offsets
         self.duration_s = float(times[-1])
@@ -113,35 +123,11 @@ class Waypoints:
         self._spline = (CubicSpline(times, offsets, bc_type='clamped')
                         if interpolation == 'cubic' else None)
 
-    @classmethod
-    def from_file(cls, p0: npt.ArrayLike, path: str | Path,
-                  interpolation: str = 'linear') -> 'Waypoints':
-        """Read ``t, x, y, z`` rows from a CSV (header optional) or YAML list file."""
-        path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise InvalidParameter(f'cannot read waypoints file {path}: {exc.strerror}') from None
-        except UnicodeDecodeError:
-            raise InvalidParameter(f'{path}: not a text file of waypoints (rows of t, x, y, '
-                                   'z)') from None
-        try:
-            if path.suffix.lower() in ('.yaml', '.yml'):
-                rows = yaml.safe_load(text)
-                rows = rows.get('waypoints', rows) if isinstance(rows, dict) else rows
-                table = np.array([[r['t'], *r['position']] if isinstance(r, dict) else r
-                                  for r in rows], dtype=float)
-            else:
-                lines = [r for r in csv.reader(text.splitlines()) if r and r[0].strip()]
-                if lines and not _is_number(lines[0][0]):
-                    lines = lines[1:]
-                table = np.array(lines, dtype=float)
-        except (ValueError, TypeError, KeyError, yaml.YAMLError) as exc:
-            raise InvalidParameter(f'{path}: waypoints must be rows of t, x, y, z ({exc})') \
-                from None
-        if table.ndim != 2 or table.shape[1] != 4:
-            raise InvalidParameter(f'{path}: waypoints must be rows of t, x, y, z')
-        return cls(p0, table[:, 0], table[:, 1:], interpolation)
+    def moved_to(self, p0: npt.ArrayLike) -> 'Waypoints':
+        """Return the same path relative to ``p0`` [m] (rows and spline shared, not rebuilt)."""
+        moved = copy.copy(self)
+        moved.p0 = np.asarray(p0, dtype=float)
+        return moved
 
     def sample(self, t: float) -> Sample:
         """Return ``p_d(t), p_d'(t)``, holding the last waypoint after the end."""
@@ -154,11 +140,3 @@ class Waypoints:
         t0, t1 = self.times_s[i], self.times_s[i + 1]
         slope = (self.offsets_m[i + 1] - self.offsets_m[i]) / (t1 - t0)
         return Sample(self.p0 + self.offsets_m[i] + slope * (t - t0), slope)
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True

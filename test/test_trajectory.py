@@ -46,17 +46,6 @@ def test_waypoints_pass_through_their_points(interpolation):
     assert path.duration_s == 3.0
 
 
-def test_waypoints_read_from_csv_and_yaml(tmp_path):
-    csv = tmp_path / 'w.csv'
-    csv.write_text('t,x,y,z\n0,0,0,0\n2,0.02,0,0\n')
-    yml = tmp_path / 'w.yaml'
-    yml.write_text('waypoints:\n  - {t: 0, position: [0, 0, 0]}\n'
-                   '  - {t: 2, position: [0.02, 0, 0]}\n')
-    for path in (csv, yml):
-        np.testing.assert_allclose(Waypoints.from_file(P0, path).sample(1.0).position_m,
-                                   P0 + [0.01, 0, 0])
-
-
 @pytest.mark.parametrize('times, offsets, message', [
     ([0.0, 1.0], [[0, 0, 0.01], [0, 0, 0]], 'first waypoint must be t = 0 at offset'),
     ([0.0, 0.0], [[0, 0, 0], [0, 0, 0]], 'strictly increasing'),
@@ -68,10 +57,15 @@ def test_bad_waypoints_are_refused(times, offsets, message):
         Waypoints(P0, times, offsets)
 
 
-def test_unreadable_waypoint_files_are_refused(tmp_path):
-    with pytest.raises(InvalidParameter, match='cannot read waypoints file'):
-        Waypoints.from_file(P0, tmp_path / 'none.csv')
-    bad = tmp_path / 'bad.csv'
-    bad.write_text('0,0,0\n1,1\n')
-    with pytest.raises(InvalidParameter, match='rows of t, x, y, z'):
-        Waypoints.from_file(P0, bad)
+@pytest.mark.parametrize('path', [Figure8(P0), Hold(P0), Waypoints(
+    P0, [0.0, 1.0, 3.0], [[0, 0, 0], [0.01, 0, 0], [0.01, 0.02, -0.01]], 'cubic')],
+    ids=['figure8', 'hold', 'waypoints'])
+def test_a_path_moved_to_another_start_is_the_same_path_shifted(path):
+    p1 = P0 + [0.1, -0.2, 0.05]
+    moved = path.moved_to(p1)
+    for t in (0.0, 0.7, 2.5, 50.0):
+        np.testing.assert_allclose(moved.sample(t).position_m - p1,
+                                   path.sample(t).position_m - P0, atol=1e-15)
+        np.testing.assert_array_equal(moved.sample(t).velocity_m_s, path.sample(t).velocity_m_s)
+    assert moved.duration_s == path.duration_s
+    np.testing.assert_array_equal(path.sample(0.0).position_m, P0)        # the original kept

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .kinematics import ArmModel, PointFrame
-from ..errors import InvalidConstraint, ModelError
+from ..errors import InvalidConstraint, ModelError, shown
 
 ORTHONORMAL_TOL = 1e-9
 
@@ -75,15 +75,15 @@ class ChainConstraint:
         offset = np.asarray(offset_m, dtype=float)
         if offset.shape != (3,) or not np.all(np.isfinite(offset)):
             raise InvalidConstraint(
-                f'constraint offset must be 3 finite numbers [m], got {offset_m!r}')
+                f'constraint offset must be 3 finite numbers [m], got {shown(offset_m)}')
         if isinstance(k, bool) or int(k) != k:
-            raise InvalidConstraint(f'constraint k must be an integer, got {k!r}')
+            raise InvalidConstraint(f'constraint k must be an integer, got {shown(k)}')
         k = int(k)
         if not 1 <= k <= arm.n - 1:
             raise InvalidConstraint(f'constraint k must be in 1..{arm.n - 1}, got {k}')
         if k != joints_moving_link:
             raise InvalidConstraint(
-                f'constraint k = {k} is inconsistent with link {link!r}, which is moved '
+                f'constraint k = {k} is inconsistent with link {shown(link)}, which is moved '
                 f'by joints 1..{joints_moving_link} (k must be {joints_moving_link})')
         H = _normal_rows(normals)
         _, _, vt = np.linalg.svd(H)

@@ -22,7 +22,7 @@ from scipy.linalg import lapack
 from ._kernels import anchor_gradient_paper, null_basis, paper_evaluation, RANK_TOL_M2
 from .chain_constraint import ChainConstraint, ConstraintAnchor
 from .kinematics import ArmModel, PointFrame
-from ..errors import InvalidParameter, SingularConfiguration
+from ..errors import InvalidParameter, shown, SingularConfiguration
 
 ConstrainedJacobian = Literal['paper', 'nullspace']
 TOOL = 'tool'
@@ -93,9 +93,9 @@ class ConstrainedArm:
         if constrained_jacobian not in ('paper', 'nullspace'):
             raise InvalidParameter(
                 f"constrained_jacobian must be 'paper' or 'nullspace', "
-                f'got {constrained_jacobian!r}')
+                f'got {shown(constrained_jacobian)}')
         if not (np.isfinite(wc_damping_m) and wc_damping_m >= 0.0):
-            raise InvalidParameter(f'wc_damping must be >= 0 [m], got {wc_damping_m!r}')
+            raise InvalidParameter(f'wc_damping must be >= 0 [m], got {shown(wc_damping_m)}')
         self.arm = arm.copy()              # the tool and C become frames of our own copy
         self.tool = tool
         self.constraint = constraint

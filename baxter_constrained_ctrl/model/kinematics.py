@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..errors import InvalidInput, ModelError, StaleStateError
+from ..errors import InvalidInput, ModelError, shown, StaleStateError
 from ..interface import BASE_FRAME
 from ..resources import urdf_path
 
@@ -95,7 +95,7 @@ class ArmModel:
         """Return the Pinocchio frame id of a link (BODY frame) or raise `ModelError`."""
         if not self.model.existFrame(link, pin.BODY):
             links = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
-            raise ModelError(f'unknown link {link!r}; links are {links}')
+            raise ModelError(f'unknown link {shown(link)}; links are {links}')
         return self.model.getFrameId(link, pin.BODY)
 
     def link_joint_index(self, link: str) -> int:
@@ -106,10 +106,10 @@ class ArmModel:
         """Register ``point`` as an operational frame called ``name``; return its frame id."""
         offset = np.asarray(point.offset_m, dtype=float)
         if offset.shape != (3,) or not np.all(np.isfinite(offset)):
-            raise ModelError(f'offset of point {name!r} must be 3 finite numbers [m], '
-                             f'got {point.offset_m!r}')
+            raise ModelError(f'offset of point {shown(name)} must be 3 finite numbers [m], '
+                             f'got {shown(point.offset_m)}')
         if name in self._points:
-            raise ModelError(f'point {name!r} is already defined')
+            raise ModelError(f'point {shown(name)} is already defined')
         parent = self.link_frame_id(point.link)
         link_frame = self.model.frames[parent]
         placement = link_frame.placement * pin.SE3(np.eye(3), offset)

@@ -25,7 +25,7 @@ from typing import Callable
 import numpy as np
 
 from .plant_metrics import PlantMetrics
-from ..errors import InvalidParameter
+from ..errors import InvalidParameter, shown
 from ..interface import PLANTS
 from ..params import ControllerConfig
 from ..report import LIMIT_TOL, RunReport, step_time_summary, StepRecord
@@ -52,7 +52,7 @@ class PlantTiming:
         for name, ok in checks.items():
             value = getattr(self, name)
             if not (ok and math.isfinite(value)):
-                raise InvalidParameter(f'plant timing {name} out of range, got {value!r}')
+                raise InvalidParameter(f'plant timing {name} out of range, got {shown(value)}')
 
 
 class _Events:
@@ -92,7 +92,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
                    progress: Callable[[int, int], None] | None = None) -> RunReport:
     """Run the live loop on ``config`` against ``plant`` from theta(0); return the report."""
     if plant not in PLANTS:
-        raise InvalidParameter(f'plant must be one of {", ".join(PLANTS)}, got {plant!r}')
+        raise InvalidParameter(f'plant must be one of {", ".join(PLANTS)}, got {shown(plant)}')
     config = config.with_values(controller=controller_name or config.controller,
                                 autostart=True)
     loop = ControlLoop(config)

@@ -11,7 +11,7 @@ import signal
 import numpy as np
 
 from .simulation import control_steps, simulate
-from ..errors import InvalidParameter
+from ..errors import InvalidParameter, shown
 from ..params import ControllerConfig
 
 MAX_RUNS = 10_001
@@ -23,17 +23,17 @@ def parse_alphas(text: str) -> list[float]:
     try:
         start, stop, step = (float(x) for x in text.split(':'))
     except ValueError:
-        raise InvalidParameter(f'--alphas expects START:STOP:STEP, got {text!r}') from None
+        raise InvalidParameter(f'--alphas expects START:STOP:STEP, got {shown(text)}') from None
     for name, value in (('START', start), ('STOP', stop), ('STEP', step)):
         if not math.isfinite(value):
-            raise InvalidParameter(f'--alphas {text!r}: {name} must be a finite number, '
+            raise InvalidParameter(f'--alphas {shown(text)}: {name} must be a finite number, '
                                    f'got {value}')
     if step <= 0 or start > stop or start < 0 or stop > 1:
         raise InvalidParameter(
-            f'--alphas needs 0 <= START <= STOP <= 1 and STEP > 0, got {text!r}')
+            f'--alphas needs 0 <= START <= STOP <= 1 and STEP > 0, got {shown(text)}')
     count = int(np.floor((stop - start) / step + 1e-9)) + 1
     if count > MAX_RUNS:
-        raise InvalidParameter(f'--alphas {text!r} gives {count} runs; at most {MAX_RUNS} '
+        raise InvalidParameter(f'--alphas {shown(text)} gives {count} runs; at most {MAX_RUNS} '
                                f'(a STEP of at least {(stop - start) / (MAX_RUNS - 1):.3g})')
     return [round(start + i * step, 10) for i in range(count)]
 
@@ -72,7 +72,7 @@ def sweep(config: ControllerConfig, alphas: list[float], jobs: int | None = None
     with no worker tracebacks.
     """
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
-        raise InvalidParameter(f'--jobs must be a whole number >= 1, got {jobs!r}')
+        raise InvalidParameter(f'--jobs must be a whole number >= 1, got {shown(jobs)}')
     if not alphas:
         raise InvalidParameter('the sweep needs at least one alpha')
     control_steps(config)                     # refuse a run shorter than a period up front

@@ -129,7 +129,9 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        'paged out or faulted in during a period (as ros2_control lock_memory); refused '
        'without permission: one warning'),
     _S('cpu_affinity', '', "CPUs the control thread may run on, e.g. '1' or '0,2-3' "
-       "(sched_setaffinity); '' = any"),
+       "(sched_setaffinity); '' = any",
+       pattern=r'\s*(\d+\s*(-\s*\d+\s*)?)?(,\s*(\d+\s*(-\s*\d+\s*)?)?)*',
+       form="a list of CPUs such as '1' or '0,2-3' ('' = any)"),
     _S('joint_state_timeout', 0.1, 'joint states older than this are stale: zero command [s]',
        lo=0.0, hi=10.0, positive=True),
     _S('autostart', True, 'start the first run as soon as the first valid joint state '

@@ -11,12 +11,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from .controller import ControllerConfig, SPECS
 from .mock import MOCK_SPECS
-from .schema import ParameterSpec, ROS_PARAMETERS, validate, WILDCARD, YamlLoader
-from ..errors import InvalidParameter
+from .schema import load_yaml, ParameterSpec, read_text, ROS_PARAMETERS, validate, WILDCARD
+from ..errors import InvalidParameter, shown
 from ..interface import CONTROLLER_NODE, MOCK_NODE, NODE_NAMES
 
 
@@ -44,7 +42,7 @@ def read_node_parameters(path: str | Path, node: str = CONTROLLER_NODE) -> Mappi
     """
     path = Path(path)
     if node not in NODE_NAMES:
-        raise InvalidParameter(f'unknown node {node!r}; known nodes: {", ".join(NODE_NAMES)}')
+        raise InvalidParameter(f'unknown node {shown(node)}; known nodes: {", ".join(NODE_NAMES)}')
     nodes = read_parameter_file(path)
     if node not in nodes:
         found = f'it configures only {", ".join(nodes)}' if nodes else 'the file is empty'
@@ -76,7 +74,7 @@ def read_parameter_file(path: str | Path) -> dict[str, dict[str, Any]]:
     nodes: dict[str, dict[str, Any]] = {}
     for key, section in document.items():
         if key not in known:
-            raise InvalidParameter(f'{path}: unknown node name {key!r} at the top level; '
+            raise InvalidParameter(f'{path}: unknown node name {shown(key)} at the top level; '
                                    f'known: {", ".join(known)}')
         parameters = _section_parameters(path, key, section)
         for node in (NODE_NAMES if key == WILDCARD else (key.lstrip('/'),)):
@@ -90,13 +88,8 @@ def read_parameter_file(path: str | Path) -> dict[str, dict[str, Any]]:
 
 
 def _read_document(path: Path) -> Any:
-    """Return the YAML document of ``path`` as ROS 2 types it; `InvalidParameter` if unreadable."""
-    try:
-        return yaml.load(path.read_text(), Loader=YamlLoader)
-    except OSError as exc:
-        raise InvalidParameter(f'cannot read parameter file {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise InvalidParameter(f'{path} is not valid YAML: {exc}') from None
+    """Return the YAML document of ``path`` as ROS 2 types it; `InvalidParameter` if refused."""
+    return load_yaml(read_text(path, 'parameter file'), str(path))
 
 
 def node_specs(node: str) -> dict[str, ParameterSpec]:
@@ -106,15 +99,16 @@ def node_specs(node: str) -> dict[str, ParameterSpec]:
 
 def _section_parameters(path: Path, key: str, section: Any) -> dict[str, Any]:
     if not isinstance(section, dict) or 'ros__parameters' not in section or len(section) > 1:
-        found = (f'; found {", ".join(repr(k) for k in section if k != "ros__parameters")}'
-                 if isinstance(section, dict) and section else f'; got {section!r}')
+        others = [shown(k) for k in list(section)[:8] if k != 'ros__parameters'] \
+            if isinstance(section, dict) else []
+        found = f'; found {", ".join(others)}' if others else f'; got {shown(section)}'
         raise InvalidParameter(f'{path}: {key} must map to {{ros__parameters: {{...}}}}{found}')
     parameters = section['ros__parameters']
     if parameters is None:
         return {}
     if not isinstance(parameters, dict):
         raise InvalidParameter(f'{path}: {key}: ros__parameters must map parameter names to '
-                               f'values, got {parameters!r}')
+                               f'values, got {shown(parameters)}')
     return parameters
 
 
@@ -129,15 +123,15 @@ def _file_value(where: str, name: Any, value: Any, specs: Mapping[str, Parameter
         raise InvalidParameter(f'{where}{name}: {value} is an integer but {name} is a '
                                f'floating-point parameter, which ROS 2 refuses: write {value}.0')
     if isinstance(default, int) and not isinstance(default, bool) and isinstance(value, float):
-        raise InvalidParameter(f'{where}{name}: {value!r} is a floating-point number but '
+        raise InvalidParameter(f'{where}{name}: {shown(value)} is a floating-point number but '
                                f'{name} is an integer parameter, which ROS 2 refuses: '
                                f'write {int(value)}')
     if (isinstance(default, list) and default and isinstance(default[0], float)
             and any(isinstance(x, int) and not isinstance(x, bool) for x in value)):
-        fixed = ', '.join(repr(float(x)) for x in value)
-        raise InvalidParameter(f'{where}{name}: {list(value)} holds integers but {name} is a '
-                               'list of floating-point numbers, which ROS 2 refuses: write '
-                               f'[{fixed}]')
+        fixed = shown([float(x) for x in value])
+        raise InvalidParameter(f'{where}{name}: {shown(list(value))} holds integers but {name} '
+                               'is a list of floating-point numbers, which ROS 2 refuses: write '
+                               f'{fixed}')
     return value
 
 
@@ -176,11 +170,8 @@ def parse_overrides(items: list[str] | None) -> dict[str, Any]:
     for item in items or []:
         key, sep, text = item.partition('=')
         if not sep or not key.strip():
-            raise InvalidParameter(f'--set expects key=value, got {item!r}')
-        try:
-            overrides[key.strip()] = yaml.load(text, Loader=YamlLoader)
-        except yaml.YAMLError as exc:
-            raise InvalidParameter(f'--set {item!r}: value is not valid YAML: {exc}') from None
+            raise InvalidParameter(f'--set expects key=value, got {shown(item)}')
+        overrides[key.strip()] = load_yaml(text, f'--set {shown(item)}: the value')
     return overrides
 
 

@@ -73,9 +73,9 @@ class ControlLoop:
         self._controller = build_controller(config, self.system, live=live)
         if self._controller.name == 'sqp':
             raise BaxterCtrlError('controller sqp is an offline reference; use closed_form or qp')
-        # the trajectory is built at every start: a file that cannot give one (missing,
-        # unreadable, no waypoints) is refused now, not at the first period
-        build_trajectory(config, np.zeros(3))
+        # the path is built (a waypoints file read) once, here: a file that cannot give one
+        # is refused now, and a start, in a period, only moves it to the tool
+        self._path = build_trajectory(config, np.zeros(3))
         warm_up(config, self.system)
         self.gate = InputGate(self.joints, self.system.arm, config.joint_state_timeout)
         self.supervisor = Supervisor(config.autostart, config.resume_timeout)
@@ -105,10 +105,7 @@ class ControlLoop:
         halt = singular_halt(evaluation, self.config.singular_sigma_min)
         if halt is not None:               # the controller could only halt from here
             return f'cannot start: {halt.detail}'
-        try:
-            trajectory = build_trajectory(self.config, evaluation.tool_position_m)
-        except BaxterCtrlError as exc:                 # e.g. the waypoints file went away
-            return f'cannot start: {exc}'
+        trajectory = self._path.moved_to(evaluation.tool_position_m)
         # the plane (line, point) the run starts on; held in B with constraint_anchor world
         self._run = Run(now_s, latest.q, latest.stamp_ns, trajectory,
                         constraint_anchor(self.config, self.system, evaluation),

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .mock_arm import MockArm
-from ..errors import InvalidParameter
+from ..errors import InvalidParameter, shown
 from ..interface import PLANTS
 from ..model.kinematics import ArmModel
 
@@ -23,4 +23,4 @@ def build_plant(kind: str, arm: ArmModel, q: np.ndarray, command_timeout_s: floa
     if kind == 'dynamic':
         from .dynamic_arm import DynamicArm
         return DynamicArm(arm, q, command_timeout_s, **dynamic_options)
-    raise InvalidParameter(f'plant must be one of {", ".join(PLANTS)}, got {kind!r}')
+    raise InvalidParameter(f'plant must be one of {", ".join(PLANTS)}, got {shown(kind)}')

@@ -65,7 +65,7 @@ def parse_cpus(text: str) -> list[int]:
         first, _, last = part.partition('-')
         lo, hi = int(first), int(last or first)
         if lo < 0 or hi < lo:
-            raise ValueError(f'bad CPU range {part!r}')
+            raise ValueError(f'bad CPU range {part[:40]!r}')
         cpus.update(range(lo, hi + 1))
     return sorted(cpus)
 
@@ -77,7 +77,7 @@ def set_cpu_affinity(cpus: str) -> str:
         if chosen:
             os.sched_setaffinity(0, chosen)
     except (OSError, ValueError, AttributeError) as exc:
-        return f'CPU affinity {cpus!r} refused ({_reason(exc)})'
+        return f'CPU affinity {cpus[:40]!r} refused ({_reason(exc)})'
     return ''
 
 
