@@ -222,7 +222,9 @@ def cmd_export(args: argparse.Namespace) -> int:
     print(f"{result['messages_copied']} messages copied and {result['tf_messages']} /tf "
           f"messages added ({len(result['frames'])} frames) in {result['bag']}; open it in "
           'Foxglove with doc/foxglove_layout.json')
-    return 0
+    if not result['complete']:
+        print(f"WARNING: bag incomplete, exported what could be read: {result['read_error']}")
+    return 0 if result['complete'] else 1
 
 
 def cmd_view(args: argparse.Namespace) -> int:

@@ -101,3 +101,15 @@ def test_a_bag_of_small_chunks_reads_back_whole_with_rosbags_and_mcap(tmp_path):
         summary = make_reader(f).get_summary()
     assert summary.statistics.message_count == 50 and summary.statistics.chunk_count == 9
     np.testing.assert_allclose([m.msg.position[0] for m in read_bag(bag)], np.arange(50))
+
+
+def test_a_metadata_file_is_read_by_the_packages_yaml_rules(tmp_path):
+    # rosbag2 never writes aliases: a metadata.yaml with one is refused before any reader
+    bag = tmp_path / 'bag'
+    with BagWriter(bag) as writer:
+        writer.write_message('/robot/joint_states', 1, joint_state(1, ['right_s0'], [0.1]))
+    metadata = bag / 'metadata.yaml'
+    metadata.write_text('x: &x [a, a, a]\ny: [*x, *x, *x]\n' + metadata.read_text())
+    with pytest.raises(BagError, match=r'metadata.yaml: line 2, column 5: an alias \(\*x\) is '
+                       'not accepted'):
+        list(read_bag(bag))

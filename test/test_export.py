@@ -3,21 +3,24 @@
 
 The tool position composed from /tf and /tf_static must be the one the package's kinematics
 computes from the same joint state, to 0.01 mm; and the Foxglove layout's plots must name
-the metrics at the indices the node publishes them.
+the metrics at the indices the node publishes them. A damaged bag is exported as far as
+it reads; an export that fails leaves nothing behind.
 """
 
 from collections import Counter
 import json
 from pathlib import Path
 
-from baxter_constrained_ctrl.bagtools.analysis import run_config
+from baxter_constrained_ctrl.bagtools.analysis import analyze_bag, run_config
 from baxter_constrained_ctrl.bagtools.export import CONSTRAINT_FRAME, export_bag, TOOL_FRAME
 from baxter_constrained_ctrl.cli import main
 from baxter_constrained_ctrl.factory import build_constrained_arm
 from baxter_constrained_ctrl.runtime.metrics import period_metrics
+from helpers import damaged_sample
 from mcap_ros2.reader import read_ros2_messages
 import numpy as np
 import pinocchio as pin
+import pytest
 from rosbags.rosbag2 import Reader
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -105,3 +108,30 @@ def test_foxglove_layout_plots_the_metrics_it_names():
     assert three_d['followTf'] == 'right_arm_mount'
     assert any(layer.get('topic') == '/robot_description'
                for layer in three_d['layers'].values())
+
+
+@pytest.mark.parametrize('how, metadata', [('truncate', True), ('corrupt', True),
+                                           ('truncate', False)],
+                         ids=['cut off', 'corrupt', 'cut off, no metadata.yaml'])
+def test_a_damaged_bag_is_exported_as_far_as_analyze_reads_it(tmp_path, capsys, how, metadata):
+    bag = damaged_sample(tmp_path, how, metadata=metadata)
+    analysed = analyze_bag(bag)
+    out = tmp_path / 'copy'
+    assert main(['export', str(bag), '--out', str(out)]) == 1
+    said = capsys.readouterr()
+    assert 'WARNING: bag incomplete, exported what could be read: ' in said.out
+    assert 'Traceback' not in said.err
+    copy = analyze_bag(out)                        # the copy is closed and whole
+    assert copy['complete'] is True and copy['samples'] == analysed['samples']
+
+
+def test_an_export_that_fails_leaves_nothing_behind(tmp_path, capsys):
+    # settings naming a joint-state topic the bag does not have: no /tf can be made
+    config = tmp_path / 'other.yaml'
+    config.write_text('controller_node:\n  ros__parameters:\n'
+                      '    joint_state_topic: /other/joint_states\n')
+    out = tmp_path / 'copy'
+    assert main(['export', str(BAG), '--out', str(out), '--config', str(config)]) == 2
+    assert 'no joint states of the arm on /other/joint_states: nothing to export' in \
+        capsys.readouterr().err
+    assert not out.exists()

@@ -21,9 +21,10 @@ from rosbags.interfaces import (
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
-from ..errors import BagError
+from ..errors import BagError, InvalidParameter
 from ..interface import (BASE_FRAME, COMMAND_MESSAGES, COMMAND_TOPICS, JOINT_STATE_TOPIC,
                          ROBOT_DESCRIPTION_TOPIC, TOPIC_TYPES)
+from ..params.schema import load_yaml, read_text
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 BAXTER_MESSAGES = {
@@ -163,6 +164,19 @@ def check_bag_directory(path: str | Path) -> Path:
     return path
 
 
+class RawMessage(NamedTuple):
+    """One message read back serialised: topic, type, CDR bytes, receive time [ns]."""
+
+    topic: str
+    msgtype: str
+    data: bytes
+    timestamp_ns: int
+
+
+METADATA_MAX_BYTES = 16 << 20
+"""A bag's metadata.yaml is at most 16 MiB (a day-long recording's is some kilobytes)."""
+
+
 def read_bag(path: str | Path, topics: list[str] | None = None) -> Iterator[BagMessage]:
     """
     Yield the messages of a rosbag2 directory in time order; `BagError` if unreadable.
@@ -172,19 +186,35 @@ def read_bag(path: str | Path, topics: list[str] | None = None) -> Iterator[BagM
     file that ends with its footer was closed, and is read without error.
     """
     path = Path(path)
+    for message in read_raw_bag(path, topics):
+        yield BagMessage(message.topic, _decode(path, message.data, message.msgtype,
+                                                message.topic), message.timestamp_ns)
+
+
+def read_raw_bag(path: str | Path, topics: list[str] | None = None) -> Iterator[RawMessage]:
+    """
+    Yield the serialised messages of a rosbag2 directory, as `read_bag` reads them.
+
+    Its metadata.yaml is read by the package's YAML rules first (`params.load_yaml`).
+    """
+    path = Path(path)
     if not path.is_dir():
         raise BagError(f'{path} is not a directory (a rosbag2 bag is one)')
     if not (path / 'metadata.yaml').is_file():
         yield from _read_mcap_stream(path, topics, 'no metadata.yaml')
         return
     try:
+        load_yaml(read_text(path / 'metadata.yaml', 'bag metadata file', METADATA_MAX_BYTES),
+                  str(path / 'metadata.yaml'))
+    except InvalidParameter as exc:
+        raise BagError(str(exc)) from None
+    try:
         with Reader(path) as reader:
             connections = [c for c in reader.connections
                            if topics is None or c.topic in topics]
             messages = reader.messages(connections=connections)
             for connection, timestamp, raw in messages:
-                yield BagMessage(connection.topic, _decode(path, raw, connection.msgtype,
-                                                           connection.topic), timestamp)
+                yield RawMessage(connection.topic, connection.msgtype, raw, timestamp)
     except ReaderError as exc:
         yield from _read_mcap_stream(path, topics, str(exc))
     except BagError:
@@ -192,6 +222,19 @@ def read_bag(path: str | Path, topics: list[str] | None = None) -> Iterator[BagM
     except Exception as exc:  # noqa: B902 - whatever a damaged file makes the reader raise
         raise BagError(f'{path}: truncated or corrupt bag ({type(exc).__name__}: {exc})') \
             from None
+
+
+def read_until_damaged(messages: Iterator) -> tuple[list, str | None]:
+    """Return the messages as far as they read, and why reading stopped (None: it did not)."""
+    records, error = [], None
+    try:
+        for message in messages:
+            records.append(message)
+    except BagError as exc:
+        if not records:
+            raise
+        error = str(exc)
+    return records, error
 
 
 def _decode(path: Path, raw: bytes, msgtype: str, topic: str):
@@ -202,7 +245,7 @@ def _decode(path: Path, raw: bytes, msgtype: str, topic: str):
             from None
 
 
-def _read_mcap_stream(path: Path, topics: list[str] | None, why: str) -> Iterator[BagMessage]:
+def _read_mcap_stream(path: Path, topics: list[str] | None, why: str) -> Iterator[RawMessage]:
     """Read MCAP records in file order until the data ends; then raise `BagError`."""
     files = sorted(path.glob('*.mcap'))
     if not files:
@@ -221,8 +264,7 @@ def _read_mcap_stream(path: Path, topics: list[str] | None, why: str) -> Iterato
                         topic, msgtype = channels[record.channel_id]
                         if topics is None or topic in topics:
                             count += 1
-                            yield BagMessage(topic, _decode(path, record.data, msgtype, topic),
-                                             record.log_time)
+                            yield RawMessage(topic, msgtype, record.data, record.log_time)
         except BagError:
             raise
         except Exception as exc:  # noqa: B902 - whatever a damaged file makes the reader raise

@@ -14,6 +14,9 @@ Every message of BAG is copied unchanged (topic, type, bytes, receive time). Add
 
 Foxglove's 3-D panel then draws the URDF moving, with the plane and the paths of
 ``/controller_node/markers`` where the run recorded them (doc/foxglove_layout.json).
+
+A bag cut off or damaged is exported as far as it reads, as ``analyze`` reads it; an
+export that fails leaves no directory behind.
 """
 
 from __future__ import annotations
@@ -23,10 +26,10 @@ import shutil
 
 import numpy as np
 import pinocchio as pin
-from rosbags.rosbag2 import Reader
 
 from .analysis import run_config
-from .bagio import BagWriter, check_bag_directory, TYPESTORE
+from .bagio import (BagWriter, check_bag_directory, read_raw_bag, read_until_damaged,
+                    TYPESTORE)
 from ..errors import BagError
 from ..interface import ROBOT_DESCRIPTION_TOPIC, TOPIC_TYPES
 from ..model.kinematics import ArmModel, KinematicState
@@ -84,61 +87,73 @@ def default_output(bag: str | Path) -> Path:
 
 def export_bag(bag: str | Path, out: str | Path | None = None,
                config_file: str | None = None) -> dict:
-    """Write the copy of ``bag`` with /tf, /tf_static (and /robot_description); summarise."""
+    """
+    Write the copy of ``bag`` with /tf, /tf_static (and /robot_description); summarise.
+
+    A damaged bag (cut off, corrupt) is exported as far as it reads, as ``analyze`` reads
+    it: the summary says ``complete: False`` and why reading stopped (``read_error``). A
+    bag that gives no copy with /tf is refused, and nothing is left at ``out``.
+    """
     source = check_bag_directory(bag)
     out = Path(out) if out is not None else default_output(source)
     config = run_config(source, config_file)
+    messages, error = read_until_damaged(read_raw_bag(source))
+    topics = {m.topic: m.msgtype for m in messages}
+    has_description = ROBOT_DESCRIPTION_TOPIC in topics
+    added = {'/tf': TF_TYPE, '/tf_static': TF_TYPE,
+             ROBOT_DESCRIPTION_TOPIC: TOPIC_TYPES[ROBOT_DESCRIPTION_TOPIC]}
+    writer = BagWriter(out, {**added, **topics})     # refuses an ``out`` that exists
+    try:
+        with writer:
+            counts = _write_copy(writer, messages, config, has_description)
+        if counts['tf'] == 0:
+            raise BagError(f'{source}: no joint states of the arm on '
+                           f'{config.joint_state_topic}: nothing to export')
+        if (source / 'parameters.yaml').is_file():       # so that analyze reads the copy too
+            shutil.copyfile(source / 'parameters.yaml', out / 'parameters.yaml')
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)           # no half-written copy stays behind
+        raise
+    return {'bag': str(out), 'messages_copied': counts['copied'], 'tf_messages': counts['tf'],
+            'joint_states_skipped': counts['joint_states_skipped'],
+            'frames': [j.child for j in urdf_joints()] + [TOOL_FRAME, CONSTRAINT_FRAME],
+            'robot_description': 'recorded' if has_description else 'added',
+            'complete': error is None, 'read_error': error}
+
+
+def _write_copy(writer: BagWriter, messages: list, config, has_description: bool) -> dict:
+    """Copy ``messages`` (`RawMessage`) into ``writer`` with the arm's transforms added."""
     arm = ArmModel(joint_names=tuple(config.joints))
     joints = urdf_joints()
     moving = [j for j in joints if j.kind != 'fixed']
     fixed = [j for j in joints if j.kind == 'fixed']
-    try:
-        reader = Reader(source)
-        reader.open()
-    except Exception as exc:  # noqa: B902 - whatever a damaged bag makes the reader raise
-        raise BagError(f'{source}: cannot read the bag ({type(exc).__name__}: {exc})') from None
     counts = {'copied': 0, 'tf': 0, 'joint_states_skipped': 0}
-    try:
-        topics = {c.topic: c.msgtype for c in reader.connections}
-        has_description = ROBOT_DESCRIPTION_TOPIC in topics
-        added = {'/tf': TF_TYPE, '/tf_static': TF_TYPE,
-                 ROBOT_DESCRIPTION_TOPIC: TOPIC_TYPES[ROBOT_DESCRIPTION_TOPIC]}
-        with BagWriter(out, {**added, **topics}) as writer:
-            first = True
-            for connection, t_ns, raw in reader.messages():
-                if first:
-                    first = False
-                    state = arm.compute(np.zeros(arm.n))
-                    static = joint_transforms(state, fixed, t_ns) + [
-                        _point(t_ns, config.tool_link, TOOL_FRAME, config.tool_offset),
-                        _point(t_ns, config.constraint_link, CONSTRAINT_FRAME,
-                               config.constraint_offset)]
-                    writer.write_message('/tf_static', t_ns, _T[TF_TYPE](transforms=static))
-                    if not has_description:
-                        writer.write_message(ROBOT_DESCRIPTION_TOPIC, t_ns,
-                                             _T[TOPIC_TYPES[ROBOT_DESCRIPTION_TOPIC]](
-                                                 data=urdf_path().read_text()))
-                writer.write(connection.topic, t_ns, raw)
-                counts['copied'] += 1
-                if connection.topic != config.joint_state_topic:
-                    continue
-                msg = TYPESTORE.deserialize_cdr(raw, connection.msgtype)
-                q = _arm_angles(msg, arm.joint_names)
-                if q is None:
-                    counts['joint_states_skipped'] += 1
-                    continue
-                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-                writer.write_message('/tf', t_ns, _T[TF_TYPE](
-                    transforms=joint_transforms(arm.compute(q), moving, stamp)))
-                counts['tf'] += 1
-    finally:
-        reader.close()
-    if (source / 'parameters.yaml').is_file():       # so that analyze reads the copy too
-        shutil.copyfile(source / 'parameters.yaml', out / 'parameters.yaml')
-    if counts['tf'] == 0:
-        raise BagError(f'{source}: no joint states of the arm on {config.joint_state_topic}; '
-                       f'{out} has no /tf')
-    return {'bag': str(out), 'messages_copied': counts['copied'], 'tf_messages': counts['tf'],
-            'joint_states_skipped': counts['joint_states_skipped'],
-            'frames': [j.child for j in joints] + [TOOL_FRAME, CONSTRAINT_FRAME],
-            'robot_description': 'recorded' if has_description else 'added'}
+    for index, message in enumerate(messages):
+        t_ns = message.timestamp_ns
+        if index == 0:
+            state = arm.compute(np.zeros(arm.n))
+            static = joint_transforms(state, fixed, t_ns) + [
+                _point(t_ns, config.tool_link, TOOL_FRAME, config.tool_offset),
+                _point(t_ns, config.constraint_link, CONSTRAINT_FRAME, config.constraint_offset)]
+            writer.write_message('/tf_static', t_ns, _T[TF_TYPE](transforms=static))
+            if not has_description:
+                writer.write_message(ROBOT_DESCRIPTION_TOPIC, t_ns,
+                                     _T[TOPIC_TYPES[ROBOT_DESCRIPTION_TOPIC]](
+                                         data=urdf_path().read_text()))
+        writer.write(message.topic, t_ns, message.data)
+        counts['copied'] += 1
+        if message.topic != config.joint_state_topic:
+            continue
+        try:
+            msg = TYPESTORE.deserialize_cdr(message.data, message.msgtype)
+        except Exception:  # noqa: B902 - a damaged message: copied as it is, no /tf for it
+            msg = None
+        q = None if msg is None else _arm_angles(msg, arm.joint_names)
+        if q is None:
+            counts['joint_states_skipped'] += 1
+            continue
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        writer.write_message('/tf', t_ns, _T[TF_TYPE](
+            transforms=joint_transforms(arm.compute(q), moving, stamp)))
+        counts['tf'] += 1
+    return counts
