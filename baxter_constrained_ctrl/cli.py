@@ -11,22 +11,30 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 import re
 import signal
 import sys
 import time
-from typing import Callable
+from typing import Callable, Iterable
 
 import numpy as np
 
-from .errors import BaxterCtrlError, InvalidInput
+from .errors import BaxterCtrlError, InvalidInput, shown
 from .interface import COMMAND_TYPES, PLANTS, SIMULATION_PLANTS, SYNCHRONOUS
 from .outputs import check_output_directory, check_output_file
-from .params import ControllerConfig, load_config, parse_overrides, SPECS
+from .params import (ControllerConfig, load_config, MOCK_SPECS, ParameterSpec,
+                     parse_overrides, SPECS)
 
 Handler = Callable[[argparse.Namespace], int]
+TIMING_OPTIONS = {'--publish-rate': 'publish_rate_hz', '--latency': 'latency_s',
+                  '--jitter': 'jitter_s', '--seed': 'seed'}
+"""The plant timing options and the `PlantTiming` fields they set."""
+BENCH_RATE_HZ, BENCH_DURATION_S = 500.0, 20.0
+"""bench --node's defaults: control rate [Hz] and measured time [s]."""
+MAX_BENCH_DURATION_S = 3600.0
 
 
 def _config(args: argparse.Namespace) -> ControllerConfig:
@@ -54,14 +62,7 @@ def _parse_q(text: str) -> np.ndarray:
 
 def _check_joint_limits(config: ControllerConfig, q: np.ndarray) -> None:
     from .model.kinematics import ArmModel
-    arm = ArmModel(joint_names=tuple(config.joints))
-    q = arm.check_configuration(q)
-    outside = [f'{name} = {value:g} not in [{lo:.4f}, {hi:.4f}]'
-               for name, value, lo, hi in zip(config.joints, q, arm.lower_limits_rad,
-                                              arm.upper_limits_rad)
-               if not lo <= value <= hi]
-    if outside:
-        raise InvalidInput(f'--q is outside the joint limits [rad]: {"; ".join(outside)}')
+    ArmModel(joint_names=tuple(config.joints)).check_within_limits(q, '--q')
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
@@ -80,6 +81,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     check_output_file(args.json, '--json')
     if args.bag:
         check_output_directory(args.bag, '--bag', new=True)
+    if args.plant == SYNCHRONOUS:
+        _refuse_given(args, TIMING_OPTIONS, 'to --plant kinematic or dynamic only (the '
+                      'synchronous plant moves in step with the controller)')
     config = _config(args)
     control_steps(config)
     progress = _progress_bar('simulate') if sys.stderr.isatty() else None
@@ -95,27 +99,39 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     summary = report.summary()
     if args.json:
         _write_json(summary, args.json)
-    if args.json in (None,) or args.json != '-':
-        print(_plain_summary(summary))
-    return 0
+    text = _text_output(args)
+    print(_plain_summary(summary), file=text)
+    if summary['tracking_lost']:
+        print(f"tracking lost: {summary['tracking_lost']}", file=text)
+    return 1 if summary['tracking_lost'] else 0
+
+
+def _dest(option: str) -> str:
+    """Return the attribute argparse keeps ``option`` (``--publish-rate``) in."""
+    return option.lstrip('-').replace('-', '_')
+
+
+def _text_output(args: argparse.Namespace):
+    """Where the lines for a reader go: stdout, or stderr while stdout carries JSON."""
+    return sys.stderr if getattr(args, 'json', None) == '-' else sys.stdout
 
 
 def _timing(args: argparse.Namespace):
     from .offline.closed_loop import PlantTiming
-    return PlantTiming(publish_rate_hz=args.publish_rate, latency_s=args.latency,
-                       jitter_s=args.jitter, seed=args.seed)
+    given = {name: getattr(args, _dest(option)) for option, name in TIMING_OPTIONS.items()}
+    return PlantTiming(**{k: v for k, v in given.items() if v is not None})
 
 
 def cmd_robustness(args: argparse.Namespace) -> int:
     """Run the controllers x configurations x plants matrix and print one table."""
     from .offline.robustness import cases, format_table, print_progress, run_matrix
+    check_output_file(args.json, '--json')
     matrix = cases(args.controllers.split(','), args.configs.split(','),
                    args.plants.split(','))
     rows = run_matrix(matrix, args.jobs, _timing(args), print_progress)
     if args.json:
         _write_json({'rows': rows}, args.json)
-    if args.json != '-':
-        print(format_table(rows))
+    print(format_table(rows), file=_text_output(args))
     return 0
 
 
@@ -131,29 +147,34 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         plot_front(result, args.plot)
     print(f"{len(result['points'])} runs, {result['non_dominated_count']} non-dominated; "
           f"closed-form W_M = {result['closed_form']['W_M']:.4f}, "
-          f"W_C = {result['closed_form']['W_C']:.2f}")
+          f"W_C = {result['closed_form']['W_C']:.2f}", file=_text_output(args))
     return 0
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Time the evaluation and each controller's step in one process (or the live node)."""
     check_output_file(args.json, '--json')
+    text = _text_output(args)
     if args.node:
         _check_bench_node(args)
         from .nodes.bench_node import bench_node, format_node_bench
-        result = bench_node(args.config, args.rate, args.duration,
-                            controller=args.controller or 'qp', rt=args.rt)
-        print(format_node_bench(result))
+        result = bench_node(args.config, args.rate or BENCH_RATE_HZ,
+                            args.duration or BENCH_DURATION_S,
+                            controller=args.controller or 'qp', rt=args.rt,
+                            log=lambda line: print(line, file=text, flush=True))
+        print(format_node_bench(result), file=text)
         if args.json:
             _write_json(result, args.json)
         return 0
+    _refuse_given(args, ('--rate', '--duration', '--controller', '--rt'),
+                  'to bench --node only (the offline bench times every controller)')
     from .offline.bench import bench_controllers, bench_evaluation, format_bench
     from .factory import build_constrained_arm
     config = _config(args)
     result = bench_evaluation(build_constrained_arm(config),
                               np.array(config.initial_joint_positions))
     result.update(bench_controllers(config))
-    print(format_bench(result))
+    print(format_bench(result), file=text)
     if args.json:
         _write_json(result, args.json)
     return 0
@@ -189,7 +210,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         result['plots'] = plot_run(args.bag, args.plots, args.config)
     if args.json:
         _write_json(result, args.json)
-    print(_analysis_summary(result))
+    print(_analysis_summary(result), file=_text_output(args))
     return 0 if result['complete'] else 1
 
 
@@ -200,16 +221,18 @@ def cmd_replay(args: argparse.Namespace) -> int:
     result = replay_bag(args.bag, args.config, parse_overrides(args.set))
     if args.json:
         _write_json(result, args.json)
+    text = _text_output(args)
     print(f"replayed {result['periods']} periods with {result['controller']} "
           f"(alpha {result['alpha']:g}): max |difference| "
           f"{result['max_abs_difference_rad_s']:.3e} rad/s, rms "
           f"{result['rms_difference_rad_s']:.3e} rad/s (largest recorded command "
-          f"{result['max_abs_recorded_rad_s']:.3f} rad/s)" + _skipped_line(result))
+          f"{result['max_abs_recorded_rad_s']:.3f} rad/s)" + _skipped_line(result), file=text)
     if result['runs'] > 1:
         print(f"NOTE: the bag holds {result['runs']} runs (tracking began again after lost "
-              'joint states); the first one was replayed')
+              'joint states); the first one was replayed', file=text)
     if not result['complete']:
-        print(f"WARNING: bag incomplete, replayed what could be read: {result['read_error']}")
+        print(f"WARNING: bag incomplete, replayed what could be read: {result['read_error']}",
+              file=text)
     return 0 if result['complete'] else 1
 
 
@@ -246,15 +269,27 @@ def _skipped_line(r: dict) -> str:
                                       for k, n in skipped.items())) if skipped else ''
 
 
+def _refuse_given(args: argparse.Namespace, options: Iterable[str], why: str) -> None:
+    """Refuse those of ``options`` (``'--rate'``) given on the command line, saying ``why``."""
+    given = [option for option in options if getattr(args, _dest(option)) is not None]
+    if given:
+        raise InvalidInput(f'{", ".join(given)} {"applies" if len(given) == 1 else "apply"} '
+                           f'{why}')
+
+
 def _check_bench_node(args: argparse.Namespace) -> None:
     if args.set:
         raise InvalidInput('bench --node does not apply --set (it runs the QP at --rate for '
                            '--duration); put the parameters in a --config file')
-    if not 0 < args.duration < float('inf'):
-        raise InvalidInput(f'--duration must be a number of seconds > 0, got {args.duration:g}')
-    hi = SPECS['rate_hz'].hi
-    if not 0 < args.rate <= hi:
-        raise InvalidInput(f'--rate must be in (0, {hi:g}] Hz, got {args.rate:g}')
+    duration = BENCH_DURATION_S if args.duration is None else args.duration
+    if not 0 < duration < float('inf'):
+        raise InvalidInput(f'--duration must be a number of seconds > 0, got {duration:g}')
+    if duration > MAX_BENCH_DURATION_S:
+        raise InvalidInput(f'--duration must be at most {MAX_BENCH_DURATION_S:g} s, got '
+                           f'{duration:g}')
+    rate, hi = BENCH_RATE_HZ if args.rate is None else args.rate, SPECS['rate_hz'].hi
+    if not 0 < rate <= hi:
+        raise InvalidInput(f'--rate must be in (0, {hi:g}] Hz, got {rate:g}')
     if args.config:
         load_config(args.config)
 
@@ -334,14 +369,33 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _ranged(spec: ParameterSpec, unit: str = ''):
+    """Return an argparse type: a number of ``spec``'s kind within its range [lo, hi]."""
+    kind = int if isinstance(spec.default, int) else float
+    lo, hi = (str(int(v)) if kind is int else f'{v:g}' for v in (spec.lo, spec.hi))
+    expected = f'{"a whole number" if kind is int else "a number"} in [{lo}, {hi}]{unit}'
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected {expected}, got {shown(text)}') from None
+        if not (math.isfinite(value) and spec.lo <= value <= spec.hi):
+            raise argparse.ArgumentTypeError(f'expected {expected}, got {shown(text)}')
+        return value
+    return parse
+
+
 def _add_timing_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--publish-rate', type=float, default=100.0,
+    # the mock's own ranges: an offline plant takes what mock_baxter takes
+    parser.add_argument('--publish-rate', type=_ranged(MOCK_SPECS['publish_rate_hz'], ' Hz'),
                         help="plant's joint-state rate [Hz] (default 100)")
-    parser.add_argument('--latency', type=float, default=0.002,
+    parser.add_argument('--latency', type=_ranged(MOCK_SPECS['latency'], ' s'),
                         help='joint-state transport latency [s] (default 0.002)')
-    parser.add_argument('--jitter', type=float, default=0.0,
+    parser.add_argument('--jitter', type=_ranged(MOCK_SPECS['jitter'], ' s'),
                         help='extra random latency, uniform in [0, J] [s] (default 0)')
-    parser.add_argument('--seed', type=int, default=0, help='random seed (default 0)')
+    parser.add_argument('--seed', type=_ranged(MOCK_SPECS['seed']),
+                        help='random seed (default 0)')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -393,8 +447,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--json', metavar='FILE')
     p.add_argument('--node', action='store_true', help='time the live controller_node (QP) '
                    'against mock_baxter in another process instead')
-    p.add_argument('--rate', type=float, default=500.0, help='--node: control rate [Hz]')
-    p.add_argument('--duration', type=float, default=20.0, help='--node: measured time [s]')
+    p.add_argument('--rate', type=float, help=f'--node: control rate [Hz] (default '
+                   f'{BENCH_RATE_HZ:g})')
+    p.add_argument('--duration', type=float, help=f'--node: measured time [s] (default '
+                   f'{BENCH_DURATION_S:g})')
     p.add_argument('--controller', choices=('closed_form', 'qp'), help='--node: the '
                    'controller to run (default qp)')
     p.add_argument('--rt', action=argparse.BooleanOptionalAction, default=None,
@@ -475,7 +531,15 @@ def _what_was_recorded(args: argparse.Namespace) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
     parser = build_parser()
-    args = parser.parse_args(_attach_negative_values(sys.argv[1:] if argv is None else argv))
+    try:
+        try:
+            args = parser.parse_args(_attach_negative_values(sys.argv[1:] if argv is None
+                                                             else argv))
+        except SystemExit:             # --help or a usage error, printed: into a closed pipe?
+            sys.stdout.flush()
+            raise
+    except BrokenPipeError:
+        return _reader_gone()
     # SIGTERM ends a run like Ctrl-C: clean-up (bags closed, nodes stopped) still happens
     signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -489,9 +553,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f'baxter_ctrl: interrupted; {_what_was_recorded(args)}', file=sys.stderr)
         return 130
     except BrokenPipeError:
-        # the reader went away (`| head`): stop quietly, as a filter killed by SIGPIPE does
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 128 + signal.SIGPIPE
+        return _reader_gone()
+
+
+def _reader_gone() -> int:
+    """Stop quietly, as a filter killed by SIGPIPE does: the reader went away (`| head`)."""
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    return 128 + signal.SIGPIPE
 
 
 if __name__ == '__main__':

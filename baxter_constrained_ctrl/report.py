@@ -61,6 +61,8 @@ class RunReport:
     max_actual_constraint_velocity_mm_s: float = 0.0
     speed_box_fraction: float = 0.0
     speed_box_fraction_after_settle: float = 0.0
+    tracking_lost: str = ''
+    """Why the arm stopped following the path before its end ('' if it never did)."""
     records: list[StepRecord] = field(default_factory=list, repr=False)
 
     def summary(self) -> dict:

@@ -297,3 +297,146 @@ def test_ctrl_c_in_a_sweep_prints_one_line():
     _, err = sweep_.communicate(timeout=60)
     assert sweep_.returncode == 130
     assert err.strip().splitlines() == ['baxter_ctrl: interrupted; nothing was recorded']
+
+
+# --- numbers in their ranges, options only where they apply --------------------------------
+
+@pytest.mark.parametrize('args, message', [
+    (('simulate', '--plant', 'kinematic', '--seed', '-1'),
+     "argument --seed: expected a whole number in [0, 2147483647], got '-1'"),
+    (('simulate', '--plant', 'kinematic', '--publish-rate', '1e9'),
+     "argument --publish-rate: expected a number in [1, 1000] Hz, got '1e9'"),
+    (('simulate', '--plant', 'dynamic', '--latency', 'nan'),
+     "argument --latency: expected a number in [0, 5] s, got 'nan'"),
+    (('robustness', '--jitter', '-0.1'),
+     "argument --jitter: expected a number in [0, 1] s, got '-0.1'"),
+])
+def test_every_number_of_the_command_line_is_checked_against_its_range(capsys, args, message):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(list(args))
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and message in err and 'Traceback' not in err
+
+
+@pytest.mark.parametrize('args, message', [
+    (('simulate', '--seed', '3'), '--seed applies to --plant kinematic or dynamic only (the '
+     'synchronous plant moves in step with the controller)'),
+    (('simulate', '--publish-rate', '50', '--jitter', '0.01'), '--publish-rate, --jitter apply '
+     'to --plant kinematic or dynamic only'),
+    (('bench', '--rate', '100'), '--rate applies to bench --node only (the offline bench times '
+     'every controller)'),
+    (('bench', '--duration', '5', '--controller', 'qp'), '--duration, --controller apply to '
+     'bench --node only'),
+])
+def test_an_option_that_would_be_ignored_is_refused(capsys, monkeypatch, args, message):
+    from baxter_constrained_ctrl.offline import bench
+    monkeypatch.setattr(simulation, 'simulate', must_not_run)
+    monkeypatch.setattr(bench, 'bench_controllers', must_not_run)
+    cli_refuses(capsys, args, message)
+
+
+def test_bench_node_refuses_a_duration_beyond_an_hour(capsys):
+    cli_refuses(capsys, ['bench', '--node', '--duration', '1e9'],
+                '--duration must be at most 3600 s, got 1e+09')
+
+
+# --- every output checked before the work ---------------------------------------------------
+
+@pytest.mark.parametrize('args, work', [
+    (('robustness', '--json', '/nonexistent/x.json'), 'offline.robustness.run_matrix'),
+    (('bench', '--json', '/nonexistent/x.json'), 'offline.bench.bench_evaluation'),
+    (('bench', '--node', '--json', '/nonexistent/x.json'), 'nodes.bench_node.bench_node'),
+    (('replay', str(BAGS / 'demo_qp'), '--json', '/nonexistent/x.json'),
+     'bagtools.replay.replay_bag'),
+    (('analyze', str(BAGS / 'demo_qp'), '--json', '/nonexistent/x.json'),
+     'bagtools.analysis.analyze_bag'),
+    (('sweep', '--json', '/nonexistent/x.json'), 'offline.pareto.sweep'),
+    (('export', str(BAGS / 'demo_qp'), '--out', '/proc/x'), 'bagtools.export.export_bag'),
+], ids=['robustness', 'bench', 'bench --node', 'replay', 'analyze', 'sweep', 'export'])
+def test_every_output_is_checked_before_the_work(capsys, monkeypatch, args, work):
+    import importlib
+    module, name = work.rsplit('.', 1)
+    monkeypatch.setattr(importlib.import_module(f'baxter_constrained_ctrl.{module}'), name,
+                        must_not_run)
+    option = args[-2]
+    cli_refuses(capsys, args, f'{option} {args[-1]}: ')
+
+
+# --- with --json -, stdout is the JSON document only ----------------------------------------
+
+def json_runs(tmp_path):
+    """Return {command: fast arguments} of every command that has --json."""
+    short = tmp_path / 'short.yaml'
+    short.write_text('controller_node:\n  ros__parameters:\n    duration: 0.05\n')
+    return {
+        'inspect': ['--q', Q, '--json'],
+        'simulate': ['--set', 'duration=0.05', '--controller', 'closed_form', '--json', '-'],
+        'robustness': ['--configs', str(short), '--controllers', 'closed_form', '--plants',
+                       'synchronous,kinematic', '--jobs', '1', '--json', '-'],
+        'sweep': ['--alphas', '0:1:1', '--set', 'duration=0.05', '--jobs', '1', '--json', '-'],
+        'bench': ['--set', 'duration=0.05', '--json', '-'],
+        'analyze': [str(BAGS / 'demo_qp'), '--json', '-'],
+        'replay': [str(BAGS / 'demo_qp'), '--json', '-'],
+    }
+
+
+def commands_with_json():
+    sub = next(a for a in cli.build_parser()._actions
+               if isinstance(a, cli.argparse._SubParsersAction))
+    return sorted(name for name, parser in sub.choices.items()
+                  if any('--json' in a.option_strings for a in parser._actions))
+
+
+def test_every_command_with_json_is_checked_below(tmp_path):
+    assert sorted(json_runs(tmp_path)) == commands_with_json()
+
+
+@pytest.mark.parametrize('command', commands_with_json())
+def test_json_on_stdout_is_the_document_only(tmp_path, capsys, command):
+    status = cli.main([command, *json_runs(tmp_path)[command]])
+    out, err = capsys.readouterr()
+    assert status in (0, 1), err                  # 1: the sample bag's replay disagrees
+    assert isinstance(json.loads(out), dict), out  # nothing else on stdout
+    assert 'Traceback' not in err
+
+
+def test_bench_node_json_on_stdout_is_the_document_only():
+    # the nodes and the floor run as children: nothing of theirs may reach the JSON either
+    done = run('bench', '--node', '--duration', '1', '--rate', '100', '--json', '-')
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert json.loads(done.stdout)['periods_expected'] == 100
+    assert 'bench --node: ' in done.stderr
+
+
+# --- simulate: a start outside the limits, a run that lost its path -------------------------
+
+def test_simulate_refuses_a_start_outside_the_joint_limits(capsys, monkeypatch):
+    cli_refuses(capsys, ['simulate', '--set', 'initial_joint_positions=[3.0, 0.0, 0.0, 0.0, 0.0,'
+                         ' 0.0, 0.0]'], 'initial_joint_positions is outside the joint limits '
+                '[rad]: right_s0 = 3 not in [-1.7000, 1.7000]')
+    cli_refuses(capsys, ['simulate', '--plant', 'kinematic', '--set', 'initial_joint_positions='
+                         '[0.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0]'], 'right_w1 = 3 not in')
+
+
+def test_simulate_says_why_tracking_was_lost_and_fails(capsys):
+    # a point constraint at the elbow (m = 3, k = 4): J_er is singular from the start, the
+    # controller halts and the arm stands while the path moves on
+    point = 'constraint_normals=[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0]'
+    assert cli.main(['simulate', '--set', 'duration=0.2', '--set', point]) == 1
+    out = capsys.readouterr().out
+    assert ('tracking lost: the controller halted at t = 0.00 s: smallest singular value of '
+            'J_C / J_er 0 m < 0.001 m (20 periods halted)') in out
+    assert cli.main(['simulate', '--set', 'duration=0.2', '--set', point, '--json', '-']) == 1
+    said = capsys.readouterr()
+    assert json.loads(said.out)['tracking_lost'].startswith('the controller halted at t = 0.00')
+    assert 'tracking lost: ' in said.err
+
+
+def test_help_into_a_closed_pipe_ends_quietly():
+    for args in (['--help'], ['simulate', '--help']):
+        helped = subprocess.Popen([sys.executable, '-m', 'baxter_constrained_ctrl', *args],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        helped.stdout.close()             # `| head -0`: the reader is gone before the output
+        err = helped.stderr.read().decode()
+        assert helped.wait(timeout=60) in (0, 141), err       # argparse's own write, or ours
+        assert 'Traceback' not in err and 'BrokenPipeError' not in err

@@ -152,6 +152,22 @@ class ArmModel:
         q.setflags(write=False)
         return q
 
+    def check_within_limits(self, q: npt.ArrayLike, what: str) -> np.ndarray:
+        """
+        Return ``q`` checked (`check_configuration`) and within the angle limits [rad].
+
+        Raises `InvalidInput` naming ``what`` and every joint outside, with its value and
+        limits: a run must not start where the arm cannot be.
+        """
+        q = self.check_configuration(q)
+        outside = [f'{name} = {value:g} not in [{lo:.4f}, {hi:.4f}]'
+                   for name, value, lo, hi in zip(self.joint_names, q.tolist(),
+                                                  self.lower_limits_rad, self.upper_limits_rad)
+                   if not lo <= value <= hi]
+        if outside:
+            raise InvalidInput(f'{what} is outside the joint limits [rad]: {"; ".join(outside)}')
+        return q
+
     def compute(self, q: npt.ArrayLike, hessians: bool = False) -> 'KinematicState':
         """Run forward kinematics and joint Jacobians (and kinematic Hessians) once at ``q``."""
         q = self.check_configuration(q)

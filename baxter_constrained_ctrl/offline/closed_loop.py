@@ -90,14 +90,20 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
                    plant: str = 'kinematic', timing: PlantTiming = PlantTiming(),
                    keep_records: bool = False,
                    progress: Callable[[int, int], None] | None = None) -> RunReport:
-    """Run the live loop on ``config`` against ``plant`` from theta(0); return the report."""
+    """
+    Run the live loop on ``config`` against ``plant`` from theta(0); return the report.
+
+    A theta(0) outside the joint limits is refused (`InvalidInput`). A run that the loop
+    halted and did not finish says why in ``tracking_lost`` (the first halt's faults).
+    """
     if plant not in PLANTS:
         raise InvalidParameter(f'plant must be one of {", ".join(PLANTS)}, got {shown(plant)}')
     config = config.with_values(controller=controller_name or config.controller,
                                 autostart=True)
     loop = ControlLoop(config)
     arm = loop.system.arm
-    arm_plant = build_plant(plant, arm, np.array(config.initial_joint_positions))
+    q0 = arm.check_within_limits(config.initial_joint_positions, 'initial_joint_positions')
+    arm_plant = build_plant(plant, arm, np.array(q0))
     rng = np.random.default_rng(timing.seed)
     events = _Events(arm_plant, timing, rng)
     T = config.dt_s
@@ -106,6 +112,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
     limit_periods = planned + int(math.ceil(1.0 / T)) + 10   # start-up margin
     step_times, records = [], []
     joint_violations = speed_violations = 0
+    first_halt = ''                     # the faults of the first halt after tracking began
     for k in range(limit_periods):
         t = k * T
         events.run_until(t)
@@ -117,6 +124,9 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         if loop.mode == DONE:
             break
         theta_dot = output.theta_dot
+        if step_times and output.mode != TRACKING and output.faults and not first_halt:
+            first_halt = f'halted at t = {t:.2f} s: ' + '; '.join(
+                f'{f.name}: {f.message}' for f in output.faults)
         if output.mode == TRACKING and output.metrics:
             step_times.append(time.perf_counter() - started)
             t_traj = loop.task_time_s(t)
@@ -139,9 +149,12 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         if progress is not None:
             progress(min(k + 1, planned), planned)
     if not step_times:
+        why = ''.join(f'; {f.name}: {f.message}' for f in output.faults)
         raise InvalidParameter(f'the controller never tracked against the {plant} plant '
-                               f'(last mode {loop.mode}); check the configuration')
+                               f'(last mode {loop.mode}{why}); check the configuration')
     summary = metrics.summary()
+    lost = '' if loop.mode == DONE else (first_halt or f'the run did not reach its end '
+                                         f'(mode {loop.mode})')
     return RunReport(
         controller=loop.controller_name, alpha=config.alpha, scaling=config.scaling,
         constrained_jacobian=config.constrained_jacobian, dt_s=T, steps=metrics.samples,
@@ -149,4 +162,4 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         joint_limit_violations=joint_violations, speed_limit_violations=speed_violations,
         fallbacks=loop.fallbacks, singular_steps=0, scaled_steps=0,
         step_time_ms=step_time_summary(np.array(step_times)), plant=plant,
-        records=records, **summary)
+        tracking_lost=lost, records=records, **summary)

@@ -44,13 +44,19 @@ def control_steps(config: ControllerConfig) -> int:
 def simulate(config: ControllerConfig, controller_name: str | None = None,
              system: ConstrainedArm | None = None, keep_records: bool = False,
              progress: Callable[[int, int], None] | None = None) -> RunReport:
-    """Integrate the chosen controller over the configured trajectory from theta(0)."""
+    """
+    Integrate the chosen controller over the configured trajectory from theta(0).
+
+    A theta(0) outside the joint limits is refused (`InvalidInput`). A run whose
+    controller halted (a singular pose: the arm stands still from there) says why in
+    ``tracking_lost``.
+    """
     system = system or build_constrained_arm(config)
     controller = build_controller(config, system, controller_name)
     arm = system.arm
     T = config.dt_s
     steps = control_steps(config)
-    q = np.array(config.initial_joint_positions, dtype=float)
+    q = arm.check_within_limits(config.initial_joint_positions, 'initial_joint_positions').copy()
     start = system.evaluate(q)
     trajectory = build_trajectory(config, start.tool_position_m)
     anchor = constraint_anchor(config, system, start)
@@ -63,7 +69,7 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
     joint_violations = speed_violations = singular = scaled = 0
     step_times = np.empty(steps)
     records: list[StepRecord] = []
-    done = 0
+    done, lost = 0, ''
     for i in range(steps):
         t = i * T
         p_d = trajectory.sample(t).position_m
@@ -71,7 +77,8 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
         try:
             outcome = compute_period(system, controller, history, anchor, q, clock_s=t, t_s=t,
                                      lag_s=0.0, latency_s=0.0)
-        except SingularConfiguration:
+        except SingularConfiguration as exc:
+            lost = f'at t = {t:.2f} s, {exc}; the run stopped after {i} of {steps} periods'
             break
         step_times[i] = time.perf_counter() - started
         evaluation, command = outcome.evaluation, outcome.command
@@ -82,6 +89,8 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
         speed_violations += int(np.any(np.abs(command.theta_dot)
                                        > arm.speed_limits_rad_s + LIMIT_TOL))
         singular += command.status is Status.SINGULAR
+        if command.status is Status.SINGULAR and not lost:
+            lost = f'the controller halted at t = {t:.2f} s: {command.detail}'
         scaled += command.status in (Status.SPEED_SCALED, Status.LIMIT_SCALED)
         if keep_records:
             records.append(StepRecord(t, q.copy(), command.theta_dot.copy(), p_d.copy(),
@@ -102,4 +111,5 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
         joint_limit_violations=joint_violations, speed_limit_violations=speed_violations,
         fallbacks=getattr(controller, 'fallbacks', 0), singular_steps=singular,
         scaled_steps=scaled, step_time_ms=step_time_summary(step_times[:done]),
+        tracking_lost=lost + (f' ({singular} periods halted)' if singular else ''),
         records=records, **plant.summary())
