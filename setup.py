@@ -137,8 +137,8 @@ setup(
     entry_points={
         'console_scripts': [
             'baxter_ctrl = baxter_constrained_ctrl.cli:main',
-            'controller_node = baxter_constrained_ctrl.nodes.controller_node:main',
-            'mock_baxter = baxter_constrained_ctrl.nodes.mock_baxter:main',
+            'controller_node = baxter_constrained_ctrl.nodes.startup:controller_node',
+            'mock_baxter = baxter_constrained_ctrl.nodes.startup:mock_baxter',
         ],
     },
 )

@@ -21,7 +21,7 @@ import time
 from baxter_constrained_ctrl.factory import build_constrained_arm
 from baxter_constrained_ctrl.nodes.controller_node import ControllerNode, StartupError
 from baxter_constrained_ctrl.nodes.periodic import QuietTasks, spin_periodic
-from baxter_constrained_ctrl.params import load_config
+from baxter_constrained_ctrl.params import CONTROLLER_PARAMETERS, load_config
 from baxter_constrained_ctrl.runtime.mock_arm import BAXTER_JOINTS
 from builtin_interfaces.msg import Time
 from helpers import node_refuses, THETA0
@@ -236,6 +236,12 @@ BAD_PARAMETERS = [
     ('command line', 'rate_hz', '0.0', 'rate_hz'),
     ('command line', 'controller', 'pid', 'controller must be one of'),
     ('command line', 'constraint_normals', '[0.0,0.0,0.0]', 'zero length'),
+    ('run time', 'cpu_affinity', '0', 'cpu_affinity is read at start-up'),
+    ('service', 'rate_hz', 50.0, 'rate_hz is read at start-up; restart the node to change it'),
+    ('start-up', 'cpu_affinity', 'one', "cpu_affinity must be a list of CPUs such as '1' or "
+     "'0,2-3' ('' = any), got 'one'"),
+    ('command line', 'cpu_affinity', '0;1', "cpu_affinity must be a list of CPUs such as '1' "
+     "or '0,2-3'"),
 ]
 
 
@@ -266,6 +272,40 @@ def test_a_bad_parameter_is_refused_with_the_reason_and_changes_nothing(
     assert (node.get_parameter(name).value, node.loop.config.values[name]) == before
     campaign(f'parameter at {how}: {name} = {value!r}', 1, 'refused with the reason, old '
              'value kept', f'refused: "{result.reason}"')
+
+
+def test_start_up_parameters_are_advertised_read_only_and_still_set_at_start(ros):
+    make, *_ = ros
+    node = make(rate_hz=50.0, alpha=0.3)
+    assert node.loop.config.rate_hz == 50.0 and node.loop.config.alpha == 0.3
+    assert node.describe_parameter('rate_hz').read_only
+    assert not node.describe_parameter('alpha').read_only
+    read_only = {p.name for p in node.describe_parameters(list(node._parameters))
+                 if p.read_only}
+    assert read_only >= {spec.name for spec in CONTROLLER_PARAMETERS if not spec.dynamic}
+    assert not read_only & {spec.name for spec in CONTROLLER_PARAMETERS if spec.dynamic}
+
+
+def test_use_sim_time_is_refused_at_run_time(ros):
+    # the node's clock is chosen when it starts: a change would go unnoticed by the loop
+    make, *_ = ros
+    node = make()
+    result = node.set_parameters([Parameter('use_sim_time', value=True)])[0]
+    assert not result.successful
+    assert result.reason == 'use_sim_time is read at start-up; restart the node to change it'
+    assert node.get_parameter('use_sim_time').value is False
+
+
+def test_the_console_says_while_no_joint_states_arrive(ros, capfd):
+    make, probe, *_ = ros
+    make()
+    said = []
+
+    def heard():
+        said.append(capfd.readouterr().err)
+        return 'waiting for joint states on /robot/joint_states (none has arrived yet)' in \
+            ''.join(said)
+    probe.spin_until(heard, 10.0, 'the controller saying it waits for joint states')
 
 
 def test_a_good_parameter_at_run_time_reaches_the_loop_and_the_controller(ros):

@@ -252,6 +252,25 @@ def test_controller_killed_the_mock_stops_the_arm_within_0_2_s(campaign):
     (['-p', 'publish_rat_hz:=200.0'], 'unknown parameter(s) publish_rat_hz for mock_baxter'),
     (['-p', 'initial_joint_positions:=[5.0,0.0,0.0,0.0,0.0,0.0,0.0]'],
      'initial joint positions outside the joint limits [rad]: right_s0 = 5 not in'),
+    (['-p', 'cpu_affinity:=one'], "cpu_affinity must be a list of CPUs such as '1' or '0,2-3'"),
 ])
 def test_mock_refuses_bad_parameters(args, message):
     node_refuses('mock_baxter', args, message)
+
+
+def test_the_mock_refuses_run_time_changes_it_would_ignore(ros):
+    # only robot_enabled and estop act while it runs; the rest shape it at start-up
+    _, probe, context, executor = ros
+    mock = MockBaxter(context=context)
+    executor.add_node(mock)
+    try:
+        for name, value in (('publish_rate_hz', 50.0), ('latency', 0.1), ('use_sim_time', True)):
+            result = mock.set_parameters([Parameter(name, value=value)])[0]
+            assert not result.successful
+            assert result.reason == f'{name} is read at start-up; restart the node to change it'
+            assert mock.describe_parameter(name).read_only or name == 'use_sim_time'
+        assert mock.params['latency'] == 0.0
+        assert mock.set_parameters([Parameter('estop', value=True)])[0].successful
+        assert not mock.enabled and not mock.describe_parameter('estop').read_only
+    finally:
+        mock.destroy_node()

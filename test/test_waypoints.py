@@ -44,8 +44,8 @@ def test_unreadable_waypoint_files_are_refused(tmp_path):
 
 
 @pytest.mark.parametrize('name, data, message', [
-    ('w.csv', b'0,0,0,0\n1,0.01,0,0 # \xe9\n', 'waypoints file {path} is not UTF-8: byte 0xe9 '
-     'at line 2, column 14 (byte 21); save it as UTF-8'),
+    ('w.csv', b'0,0,0,0\n1,0.01,0,0 # \xe9\n', 'waypoints file {path} is not a text file of '
+     'waypoints (rows of t, x, y, z): byte 0xe9 at line 2, column 14 (byte 21) is not UTF-8'),
     ('w.yaml', b'- &r [0, 0, 0, 0]\n- *r\n', '{path}: line 2, column 3: an alias (*r) is not '
      'accepted: write the value out'),
     ('w.yaml', b'{t: 0, t: 1}\n', "{path}: line 1, column 8: the key 't' is given twice"),

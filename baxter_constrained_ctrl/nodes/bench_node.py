@@ -117,6 +117,7 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import JointState
     from .messages import command_message
+    from .lifecycle import ros_arguments
 
     config_file = Path(config_file) if config_file else config_path('controller')
     document, values = _parameter_document(config_file, controller, rate_hz, duration_s,
@@ -126,7 +127,7 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
         params = Path(tmp) / 'bench.yaml'
         params.write_text(yaml.safe_dump(document))
         # no rclpy signal handlers: Ctrl-C / SIGTERM reach our finally with the context alive
-        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.init(args=ros_arguments([]), signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node('baxter_ctrl_bench')
         node.create_subscription(JointState, private_name(METRICS_TOPIC), metrics.add, 1000)
         node.create_subscription(command_message(values['command_type']),

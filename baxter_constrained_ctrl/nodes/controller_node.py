@@ -42,7 +42,7 @@ from .diagnostics import Diagnostics
 from .executors import configure_realtime, serving
 from .lifecycle import run_node, running
 from .markers import marker_specs, serialize_marker_array
-from .parameters import declare_all
+from .parameters import declare_all, StartupParameters
 from .periodic import QuietCollector, QuietTasks, spin_periodic
 from .ros_common import LATCHED, stamp_ns
 from ..errors import BaxterCtrlError
@@ -61,14 +61,18 @@ COMMANDER_CHECK_PERIOD_S = 0.5
 """How often the graph is asked whether another node commands the arm [s]."""
 MARKER_PERIOD_S = 0.5
 """~/markers is published this often, between periods."""
+NO_INPUT_WARNING_PERIOD_S = 5.0
+"""While no fresh joint state comes, the console says so this often [s]."""
 
 
 class StartupError(Exception):
     """The node's parameters are not usable: it must not run."""
 
 
-class ControllerNode(Node):
+class ControllerNode(StartupParameters, Node):
     """Thin shell around `ControlLoop`: parameters, topics, services, timer."""
+
+    parameter_specs = CONTROLLER_PARAMETERS
 
     def __init__(self, own_timer: bool = True, **kwargs) -> None:
         """
@@ -187,7 +191,16 @@ class ControllerNode(Node):
                               output.metrics[Metric.CONSTRAINT_ERROR_MM])
         self.diagnostics.publish(output, self.loop.controller_name, self.loop.fallbacks,
                                  self.skipped_periods)
+        if not output.input_age_s <= self.loop.config.joint_state_timeout:
+            self._say_no_input(output.input_age_s)
         self.busy_s = time.monotonic() - called
+
+    def _say_no_input(self, age_s: float) -> None:
+        """Say on the console (throttled) that no fresh joint state comes, and where from."""
+        since = 'none has arrived yet' if math.isinf(age_s) else f'the last came {age_s:.1f} s ago'
+        self.get_logger().warning(
+            f'waiting for joint states on {self.loop.config.joint_state_topic} ({since})',
+            throttle_duration_sec=NO_INPUT_WARNING_PERIOD_S)
 
     def _publish_markers(self) -> None:
         """Publish the scene of the run (plane, C, tool, paths) as CDR bytes (markers.py)."""
@@ -211,15 +224,14 @@ class ControllerNode(Node):
         return response
 
     def _check_parameters(self, parameters) -> SetParametersResult:
-        """Accept or refuse a set of parameter changes, with the reason (no side effects)."""
+        """
+        Accept or refuse a set of changes of dynamic parameters, with the reason.
+
+        No side effects; the others are refused before (`StartupParameters`).
+        """
         for parameter in parameters:
-            spec = SPECS.get(parameter.name)
-            if spec is None:
+            if parameter.name not in SPECS:
                 continue
-            if not spec.dynamic:
-                return SetParametersResult(
-                    successful=False,
-                    reason=f'{parameter.name} is read at start-up; restart the node to change it')
             if parameter.name in BETWEEN_RUNS and self.loop.mode == Mode.TRACKING:
                 return SetParametersResult(
                     successful=False, reason=f'{parameter.name} changes only between runs; '

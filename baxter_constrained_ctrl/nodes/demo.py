@@ -62,6 +62,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     from ..bagtools.analysis import analyze_bag
     from ..bagtools.bagio import BagWriter, LIVE_CHUNK_S, topics_for
     from .recorder import BagRecorder
+    from .lifecycle import ros_arguments
 
     config_file = Path(config_file) if config_file else config_path('controller')
     bag_path = Path(bag) if bag else Path('out') / time.strftime('demo-%Y%m%d-%H%M%S')
@@ -74,7 +75,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     params.write_text(settings)
     duration = config.duration
     # no rclpy signal handlers: Ctrl-C / SIGTERM reach our finally with the context alive
-    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=ros_arguments([]), signal_handler_options=SignalHandlerOptions.NO)
     recorder = BagRecorder(writer, topics, config.joint_state_topic,
                            config.resolved_command_topic)
     executor = SingleThreadedExecutor()

@@ -35,7 +35,7 @@ from std_msgs.msg import Float64, Float64MultiArray, UInt16
 from .executors import spin_until_stopped
 from .lifecycle import run_node
 from .messages import command_message
-from .parameters import declare_all
+from .parameters import declare_all, StartupParameters
 from .ros_common import LATCHED
 from ..errors import BaxterCtrlError, InvalidInput
 from ..interface import command_topic_for, MOCK_NODE
@@ -46,8 +46,10 @@ from ..runtime.mock_arm import BAXTER_JOINTS
 from ..runtime.plants import build_plant
 
 
-class MockBaxter(Node):
+class MockBaxter(StartupParameters, Node):
     """Thin shell around a plant (`MockArm` or `DynamicArm`, `build_plant`)."""
+
+    parameter_specs = MOCK_PARAMETERS
 
     def __init__(self, **kwargs) -> None:
         super().__init__(MOCK_NODE, **kwargs)
@@ -118,6 +120,7 @@ class MockBaxter(Node):
             self.get_logger().info(f'joint states at {1e9 / period_ns:g} Hz')
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
+        """Apply ``robot_enabled`` and ``estop``: the others are refused (`StartupParameters`)."""
         for parameter in parameters:
             if parameter.name in ('robot_enabled', 'estop'):
                 try:

@@ -2,9 +2,11 @@
 The nodes' parameters on the ROS side: declared from the schema, with ranges, and --help.
 
 Every `ParameterSpec` becomes a declared parameter with a `ParameterDescriptor` (its
-description, and an integer or floating-point range where one exists), so rclpy refuses
-an out-of-range value with ``successful=False``; the schema's own rules (choices,
-lengths, > 0) are checked on top.
+description, an integer or floating-point range where one exists, ``read_only`` unless
+the spec is dynamic), so rclpy refuses an out-of-range value with ``successful=False``;
+the schema's own rules (choices, lengths, > 0) are checked on top. `StartupParameters`
+refuses a run-time change of any other parameter with the reason, and
+`check_parameter_files` reads the node's ``--params-file`` files as the offline tools do.
 """
 
 from __future__ import annotations
@@ -13,12 +15,19 @@ import argparse
 import sys
 from typing import Any, Iterable
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
-from ..params import ParameterSpec, validate
+from ..errors import InvalidParameter
+from ..params import ParameterSpec, read_parameter_file, validate
+
+ROS_FLAGS_WITH_A_VALUE = frozenset({'-r', '--remap', '-p', '--param', '--params-file', '-e',
+                                    '--enclave', '--log-level', '--log-config-file',
+                                    '--log-file-name'})
+"""The ``--ros-args`` flags that take the next argument as their value (rcl's)."""
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
@@ -28,7 +37,7 @@ def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
         text += f' (one of: {", ".join(spec.choices)})'
     if not spec.dynamic:
         text += ' [read at start-up]'
-    d = ParameterDescriptor(description=text, read_only=False)
+    d = ParameterDescriptor(description=text, read_only=not spec.dynamic)
     if spec.lo is not None and spec.hi is not None and not isinstance(spec.default, list):
         if isinstance(spec.default, bool):
             pass
@@ -68,6 +77,71 @@ def declare_all(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
     return values
 
 
+class StartupParameters:
+    """
+    Mix into a `Node` before it: only the dynamic parameters change while it runs.
+
+    A change of any other declared parameter (``use_sim_time`` included) is refused with
+    the reason, through ``set_parameters`` and the node's ``~/set_parameters`` service
+    alike; rclpy's own read-only check would refuse it without one. Set
+    ``parameter_specs`` to the node's schema.
+    """
+
+    parameter_specs: tuple[ParameterSpec, ...] = ()
+
+    def set_parameters(self, parameter_list):
+        """Set each parameter on its own (`set_parameters_atomically`), as rclpy does."""
+        return [self.set_parameters_atomically([parameter]) for parameter in parameter_list]
+
+    def set_parameters_atomically(self, parameter_list):
+        """Refuse the set if it changes a start-up parameter; else set it as rclpy does."""
+        dynamic = {spec.name for spec in self.parameter_specs if spec.dynamic}
+        for parameter in parameter_list:
+            if parameter.name not in dynamic and self.has_parameter(parameter.name):
+                return SetParametersResult(successful=False, reason=(
+                    f'{parameter.name} is read at start-up; restart the node to change it'))
+        return super().set_parameters_atomically(parameter_list)
+
+
+def parameter_files(argv: list[str]) -> list[str]:
+    """Return the files of every ``--params-file FILE`` in the ``--ros-args`` of ``argv``."""
+    files, in_ros_args, i = [], False, 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg == '--ros-args':
+            in_ros_args = True
+        elif arg == '--' and in_ros_args:
+            in_ros_args = False
+        elif in_ros_args and arg in ROS_FLAGS_WITH_A_VALUE:
+            if arg == '--params-file' and i + 1 < len(argv):
+                files.append(argv[i + 1])
+            i += 1
+        i += 1
+    return files
+
+
+def check_parameter_files(argv: list[str]) -> None:
+    """
+    Read every ``--params-file`` of ``argv`` as the offline tools do; `InvalidParameter`.
+
+    A misspelled node name or parameter, a value of the wrong ROS type, YAML the
+    package's rules refuse (a key given twice, a merge key): the node refuses to start
+    with the tools' own message, where ROS 2 would silently ignore a section it does not
+    recognise, or take one of the two values.
+    """
+    for path in parameter_files(argv):
+        read_parameter_file(path)
+
+
+def parameter_file_problem(argv: list[str]) -> str:
+    """Return why the tools refuse a ``--params-file`` of ``argv`` ('' if they refuse none)."""
+    try:
+        check_parameter_files(argv)
+    except InvalidParameter as exc:
+        return str(exc)
+    return ''
+
+
 def print_help(prog: str, summary: str, specs: Iterable[ParameterSpec]) -> None:
     """Print what ``--help`` shows for a node: usage and every parameter with its default."""
     print(f'usage: {prog} [--ros-args --params-file FILE -p name:=value ...]\n\n{summary}\n')
@@ -84,4 +158,5 @@ def wants_help(argv: list[str] | None) -> bool:
     return bool(args.help)
 
 
-__all__ = ['declare_all', 'descriptor', 'print_help', 'wants_help']
+__all__ = ['check_parameter_files', 'declare_all', 'descriptor', 'parameter_file_problem',
+           'parameter_files', 'print_help', 'StartupParameters', 'wants_help']

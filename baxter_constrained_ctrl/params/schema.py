@@ -112,13 +112,15 @@ def load_yaml(text: str, source: str) -> Any:
                                f'{_clip(str(exc))}') from None
 
 
-def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> str:
+def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES,
+              expected: str = '') -> str:
     """
     Return the text of the UTF-8 file ``path`` (a leading byte-order mark dropped).
 
     Refused with `InvalidParameter` naming ``what`` (e.g. 'parameter file') and the
     file: a file that cannot be read, one larger than ``max_bytes``, one that is not
-    UTF-8 (with the line, column and byte where it is not).
+    UTF-8 (with the line, column and byte where it is not, and ``expected``, what the
+    file should be, if given).
     """
     path = Path(path)
     try:
@@ -134,9 +136,11 @@ def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> s
     except UnicodeDecodeError as exc:
         line = data.count(b'\n', 0, exc.start) + 1
         column = exc.start - (data.rfind(b'\n', 0, exc.start) + 1) + 1
-        raise InvalidParameter(
-            f'{what} {path} is not UTF-8: byte 0x{data[exc.start]:02x} at line {line}, '
-            f'column {column} (byte {exc.start}); save it as UTF-8') from None
+        where = f'byte 0x{data[exc.start]:02x} at line {line}, column {column} (byte {exc.start})'
+        if expected:
+            raise InvalidParameter(f'{what} {path} is not {expected}: {where} is not UTF-8') \
+                from None
+        raise InvalidParameter(f'{what} {path} is not UTF-8: {where}; save it as UTF-8') from None
     return text.removeprefix(codecs.BOM_UTF8.decode('utf-8'))
 
 

@@ -41,7 +41,8 @@ def read_waypoints(path: str | Path) -> WaypointTable:
     numbers.
     """
     path = Path(path)
-    text = read_text(path, 'waypoints file', MAX_WAYPOINT_FILE_BYTES)
+    text = read_text(path, 'waypoints file', MAX_WAYPOINT_FILE_BYTES,
+                     'a text file of waypoints (rows of t, x, y, z)')
     if path.suffix.lower() in ('.yaml', '.yml'):
         rows = _yaml_rows(path, load_yaml(text, str(path)))
     else:
