@@ -21,13 +21,15 @@ import time
 from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
 from baxter_constrained_ctrl.bagtools.replay import replay_bag
-from baxter_constrained_ctrl.errors import BagError
-from baxter_constrained_ctrl.nodes.demo import _parameter_file, run_demo
+from baxter_constrained_ctrl.errors import BagError, BaxterCtrlError
+from baxter_constrained_ctrl.nodes.demo import (_parameter_file, _wait_until_done, run_demo,
+                                                START_RETRIES)
 from baxter_constrained_ctrl.resources import config_path
 from helpers import record_row, wait_until
 from mcap.reader import make_reader
 import numpy as np
 import pytest
+from rclpy.task import Future
 import yaml
 
 COMMANDS = '/robot/limb/right/joint_command'
@@ -120,6 +122,67 @@ def test_the_demo_runs_with_joint_commands(demo_run):
     assert not np.any(commands[-1].command)
     states = [m.msg for m in read_bag(bag, ['/robot/state'])]
     assert states and all(s.enabled for s in states)
+
+
+class StartClient:
+    """The controller's ~/start as the demo sees it: answers given in order, at once."""
+
+    def __init__(self, recorder, answers):
+        self.recorder, self.answers, self.calls = recorder, list(answers), 0
+
+    def service_is_ready(self):
+        return True
+
+    def call_async(self, request):
+        from std_srvs.srv import Trigger
+        self.calls += 1
+        success, message = self.answers.pop(0)
+        self.recorder.finished = success            # the run ends once it started
+        future = Future()
+        future.set_result(Trigger.Response(success=success, message=message))
+        return future
+
+
+class Recorder:
+    """What the demo reads of its recorder: everything heard, nothing stopped."""
+
+    def __init__(self, answers):
+        self.finished, self.stops, self.faults = False, [], set()
+        self.writer = type('Writer', (), {'count': 0})()
+        self.client = StartClient(self, answers)
+
+    def hears_everything(self):
+        return True
+
+    def create_client(self, kind, name):
+        return self.client
+
+
+def test_a_start_refused_for_want_of_a_fresh_joint_state_is_asked_again():
+    # the controller may hear the mock later than the recorder does
+    stale = (False, 'no fresh valid joint state to start from')
+    recorder, said = Recorder([stale, stale, (True, 'tracking started')]), []
+    assert _wait_until_done(recorder, [], 1.0, said.append) == 0
+    assert recorder.client.calls == 3
+    assert said[:2] == ['demo: the controller has no fresh joint state yet; asking again '
+                        f'({n} of at most {START_RETRIES})' for n in (1, 2)]
+    recorder = Recorder([stale] * (START_RETRIES + 1))
+    with pytest.raises(BaxterCtrlError, match='the controller refused to start: no fresh valid '
+                       'joint state to start from'):
+        _wait_until_done(recorder, [], 1.0, said.append)
+    assert recorder.client.calls == START_RETRIES + 1
+    with pytest.raises(BaxterCtrlError, match='refused to start: cannot start: singular'):
+        _wait_until_done(Recorder([(False, 'cannot start: singular')]), [], 1.0, said.append)
+
+
+def test_the_demo_waits_for_the_first_joint_state_of_a_mock_slow_to_come_up(tmp_path):
+    # the mock's first joint state 2 s after its start: the controller has none before
+    said = []
+    result = run_demo(None, 1.0, str(tmp_path / 'bag'), {'qp_time_limit': 0.0},
+                      log=said.append, mock_overrides={'first_state_delay': 2.0})
+    assert result['duration_s'] >= 0.95 and result['complete'] and result['runs'] == 1
+    assert 'demo: tracking started from the current pose' in said
+    assert result['joint_limit_violations'] == 0 and result['speed_limit_violations'] == 0
 
 
 # --- demos interfered with ----------------------------------------------------------------

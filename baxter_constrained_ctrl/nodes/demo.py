@@ -32,6 +32,10 @@ MAX_RESTARTS = 2
 RESTART_BLOCKERS = frozenset({'robot_disabled', 'other_commander', 'invalid_input',
                               'start_failed', 'near_singularity'})
 """A stop of tracking with one of these is not a lost joint state: the demo ends."""
+START_RETRIES = 5
+"""Times a ~/start refused for want of a fresh joint state is asked again."""
+NO_FRESH_STATE = 'no fresh valid joint state'
+"""How the controller's ~/start says it has no fresh joint state to start from."""
 
 
 def _parameter_file(config_file: Path, duration_s: float | None,
@@ -109,11 +113,14 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
     """
     Start tracking once the recorder receives both nodes' topics; return when done.
 
-    The demo is the operator: when the controller stopped tracking because its joint
-    states stopped coming (it then waits, idle, for a ~/start), the demo starts it again
-    from the arm's pose once they are back, at most `MAX_RESTARTS` times, each with a
-    new deadline. Returns how many times it did; any other stop of tracking (a ~/stop,
-    `RESTART_BLOCKERS`) raises `BaxterCtrlError` with its faults.
+    The first ~/start goes once the controller has joint states too (`BagRecorder.
+    hears_everything`); a ~/start refused for want of a fresh joint state is asked again,
+    at most `START_RETRIES` times. The demo is the operator: when the controller stopped
+    tracking because its joint states stopped coming (it then waits, idle, for a
+    ~/start), the demo starts it again from the arm's pose once they are back, at most
+    `MAX_RESTARTS` times, each with a new deadline. Returns how many times it did; any
+    other stop of tracking (a ~/stop, `RESTART_BLOCKERS`) raises `BaxterCtrlError` with
+    its faults.
     """
     from std_srvs.srv import Trigger
     started = time.monotonic()
@@ -121,24 +128,30 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
     last_report = started
     start_client = recorder.create_client(Trigger, private_name(START_SERVICE))
     start_future = None               # a ~/start call not answered yet
-    asked = False                     # the first ~/start was sent
-    handled = restarts = 0            # stops of tracking dealt with; restarts made
+    start_due = True                  # a ~/start is to be sent once the controller can take it
+    handled = restarts = refusals = 0  # stops of tracking dealt with; restarts; refusals
     while time.monotonic() < deadline:
         time.sleep(POLL_S)
         for child in children:
             if child.poll() is not None:
                 raise BaxterCtrlError(f'a node exited early with status {child.returncode}')
-        if not asked and recorder.hears_everything() and start_client.service_is_ready():
-            start_future, asked = start_client.call_async(Trigger.Request()), True
+        if start_due and recorder.hears_everything() and start_client.service_is_ready():
+            start_future, start_due = start_client.call_async(Trigger.Request()), False
         if start_future is not None and start_future.done():
             response = start_future.result()
-            if not response.success:
-                raise BaxterCtrlError(f'the controller refused to start: {response.message}')
-            log(f'demo: {response.message}')
             start_future = None
+            if response.success:
+                log(f'demo: {response.message}')
+            elif NO_FRESH_STATE in response.message and refusals < START_RETRIES:
+                refusals += 1
+                start_due = True      # again, once the controller's joint states are fresh
+                log(f'demo: the controller has no fresh joint state yet; asking again '
+                    f'({refusals} of at most {START_RETRIES})')
+            else:
+                raise BaxterCtrlError(f'the controller refused to start: {response.message}')
         if recorder.finished:
             return restarts
-        if start_future is None and len(recorder.stops) > handled:
+        if start_future is None and not start_due and len(recorder.stops) > handled:
             faults = recorder.stops[handled]
             if faults & RESTART_BLOCKERS or 'stale_input' not in faults:
                 raise BaxterCtrlError('the controller stopped tracking' + (
@@ -152,7 +165,7 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
                 log(f'demo: the controller stopped on stale joint states (no joint state '
                     f"for longer than joint_state_timeout); starting it again from the arm's "
                     f'pose ({restarts} of at most {MAX_RESTARTS})')
-                start_future = start_client.call_async(Trigger.Request())
+                start_due = True
                 deadline = time.monotonic() + duration_s + STARTUP_TIMEOUT_S
         if time.monotonic() - last_report > 5.0:
             last_report = time.monotonic()

@@ -16,6 +16,7 @@ published on ``command_timeout_topic`` replaces ``command_timeout``, the rate pu
 ``joint_state_rate_topic`` replaces ``publish_rate_hz``; ``/robot/state`` (AssemblyState)
 is published at ``robot_state_rate_hz``. Parameters ``robot_enabled`` and ``estop``
 (settable at run time) disable or e-stop the robot: commands are then ignored, the arm holds.
+``first_state_delay`` holds the first joint state back, as a robot slow to come up.
 """
 
 from __future__ import annotations
@@ -78,6 +79,7 @@ class MockBaxter(StartupParameters, Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._step_s = 1.0 / p['integration_rate_hz']
         self.arm.advance(time.monotonic(), self._step_s)
+        self._first_state_s = time.monotonic() + p['first_state_delay']
         self.publish_timer = self.create_timer(1.0 / p['publish_rate_hz'], self._publish)
         self.create_timer(1.0 / p['robot_state_rate_hz'], self._publish_robot_state)
         self.get_logger().info(f'mock Baxter at {np.round(self.arm.q, 4).tolist()}')
@@ -164,6 +166,8 @@ class MockBaxter(StartupParameters, Node):
     def _publish(self) -> None:
         now = time.monotonic()
         self.arm.advance(now, self._step_s)
+        if now < self._first_state_s:                # fault injection: a slow start
+            return
         if self.rng.random() >= self.params['drop_probability']:
             delay = self.params['latency'] + self.params['jitter'] * self.rng.random()
             self._last_due = max(self._last_due, now + delay)       # in order

@@ -54,9 +54,14 @@ class BagRecorder(Node):
             self.robot_ready = 'robot_disabled' not in names
 
     def hears_everything(self) -> bool:
-        """Return True once joint states, commands and diagnostics came, the robot ready."""
+        """
+        Return True once joint states, commands and diagnostics came, the robot ready.
+
+        And once the controller has its joint states too: its last diagnostic has no
+        ``stale_input`` (the recorder may hear the mock before the controller does).
+        """
         return {self.joint_state_topic, self.command_topic, DIAGNOSTICS_TOPIC} <= self.heard and \
-            self.robot_ready
+            self.robot_ready and 'stale_input' not in self.faults
 
     def _make_callback(self, topic: str):
         def record(data: bytes) -> None:

@@ -53,6 +53,8 @@ MOCK_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('position_noise', 0.0, 'fault injection: std of noise added to positions [rad]',
        lo=0.0, hi=1.0),
     _S('seed', 0, 'random seed of the fault injection', lo=0, hi=2 ** 31 - 1),
+    _S('first_state_delay', 0.0, 'fault injection: the first joint state is published this '
+       'long after the start, as by a robot slow to come up [s]', lo=0.0, hi=60.0),
     SPECS['executor'],                 # the controller's: same choice, same meaning
     replace(SPECS['thread_priority'], default=0, description=(
         "SCHED_FIFO priority of the mock's loop, 1-99; 0 = the normal scheduler (default: "
