@@ -56,7 +56,8 @@ def _parse_q(text: str) -> np.ndarray:
     try:
         values = [float(x) for x in text.split(',')]
     except ValueError:
-        raise InvalidInput(f'--q expects 7 comma-separated angles [rad], got {text!r}') from None
+        raise InvalidInput(f'--q expects 7 comma-separated angles [rad], got '
+                           f'{shown(text)}') from None
     return np.array(values)
 
 
@@ -363,9 +364,10 @@ def _positive_int(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f'expected a whole number >= 1, got {text!r}') from None
+        raise argparse.ArgumentTypeError(
+            f'expected a whole number >= 1, got {shown(text)}') from None
     if value < 1:
-        raise argparse.ArgumentTypeError(f'expected a whole number >= 1, got {text!r}')
+        raise argparse.ArgumentTypeError(f'expected a whole number >= 1, got {shown(text)}')
     return value
 
 

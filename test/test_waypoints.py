@@ -53,7 +53,8 @@ def test_unreadable_waypoint_files_are_refused(tmp_path):
      "z]}; one has no 'position'"),
     ('w.csv', b'0,0,0,0\n' * (MAX_WAYPOINTS + 1), '{path} holds 100001 waypoints; a waypoints '
      'file holds at most 100000 rows'),
-    ('w.csv', b'#' * (9 << 20), 'waypoints file {path} is larger than 8 MiB'),
+    ('w.csv', b'#' * (9 << 20), 'waypoints file {path} is 9.0 MiB; a waypoints file holds at '
+     'most 100000 rows, in at most 8 MiB'),
 ], ids=['not utf-8', 'a yaml alias', 'a key twice', 'no position', 'too many rows',
         'too large'])
 def test_a_waypoints_file_is_refused_with_the_reason(tmp_path, name, data, message):
@@ -80,3 +81,12 @@ def test_the_loop_reads_its_waypoints_file_once_at_construction(tmp_path, monkey
     loop.on_joint_state(loop.joints, THETA0, 0, 0.0)
     assert loop.start(0.0) == ''
     assert loop.mode is Mode.TRACKING and loop.trajectory.duration_s == 20.0
+
+
+def test_the_loop_refuses_a_waypoints_file_of_too_many_rows_when_it_is_built(tmp_path):
+    file = tmp_path / 'w.csv'
+    file.write_text('0,0,0,0\n' + ''.join(f'{i * 1e-3:.3f},0.001,0,0\n'
+                                          for i in range(1, MAX_WAYPOINTS + 1)))
+    with pytest.raises(InvalidParameter, match=f'{file} holds 100001 waypoints; a waypoints '
+                       'file holds at most 100000 rows'):
+        ControlLoop(load_config(None, {'trajectory': 'waypoints', 'waypoints_file': str(file)}))

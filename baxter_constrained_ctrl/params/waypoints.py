@@ -41,6 +41,14 @@ def read_waypoints(path: str | Path) -> WaypointTable:
     numbers.
     """
     path = Path(path)
+    try:
+        size = path.stat().st_size
+    except OSError:
+        size = 0                                  # read_text says why it cannot be read
+    if size > MAX_WAYPOINT_FILE_BYTES:
+        raise InvalidParameter(f'waypoints file {path} is {size / (1 << 20):.1f} MiB; a '
+                               f'waypoints file holds at most {MAX_WAYPOINTS} rows, in at most '
+                               f'{MAX_WAYPOINT_FILE_BYTES >> 20} MiB')
     text = read_text(path, 'waypoints file', MAX_WAYPOINT_FILE_BYTES,
                      'a text file of waypoints (rows of t, x, y, z)')
     if path.suffix.lower() in ('.yaml', '.yml'):
