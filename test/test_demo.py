@@ -154,6 +154,9 @@ class Recorder:
     def hears_everything(self):
         return True
 
+    def waiting_for(self):
+        return "the controller's faults: stale_input"
+
     def create_client(self, kind, name):
         return self.client
 
@@ -173,6 +176,16 @@ def test_a_start_refused_for_want_of_a_fresh_joint_state_is_asked_again():
     assert recorder.client.calls == START_RETRIES + 1
     with pytest.raises(BaxterCtrlError, match='refused to start: cannot start: singular'):
         _wait_until_done(Recorder([(False, 'cannot start: singular')]), [], 1.0, said.append)
+
+
+def test_a_start_that_never_comes_says_what_the_demo_waited_for(monkeypatch):
+    from baxter_constrained_ctrl.nodes import demo
+    monkeypatch.setattr(demo, 'STARTUP_TIMEOUT_S', 0.2)
+    recorder = Recorder([])
+    recorder.hears_everything = lambda: False
+    with pytest.raises(BaxterCtrlError, match=r'tracking did not start within 0.3 s: waiting '
+                       r"for the controller's faults: stale_input"):
+        _wait_until_done(recorder, [], 0.1, print)
 
 
 def test_the_demo_waits_for_the_first_joint_state_of_a_mock_slow_to_come_up(tmp_path):

@@ -27,9 +27,12 @@ def diagnostic(mode: str, faults: str) -> DiagnosticArray:
 def test_it_hears_everything_only_once_the_controller_has_fresh_joint_states(recorder):
     # the recorder may hear the mock's joint states before the controller does: a
     # ~/start then would be refused for want of a fresh joint state
+    assert recorder.waiting_for() == ('nothing heard on /diagnostics, /right_arm_velocity_'
+                                      'controller/commands, /robot/joint_states')
     recorder.heard.update({recorder.joint_state_topic, recorder.command_topic, '/diagnostics'})
     recorder._on_diagnostics(diagnostic('idle', 'stale_input'))
     assert not recorder.hears_everything()
+    assert recorder.waiting_for() == "the controller's faults: stale_input"
     recorder._on_diagnostics(diagnostic('idle', ''))
     assert recorder.hears_everything()
     recorder._on_diagnostics(diagnostic('idle', 'robot_disabled'))

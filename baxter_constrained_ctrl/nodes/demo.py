@@ -130,6 +130,7 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
     start_future = None               # a ~/start call not answered yet
     start_due = True                  # a ~/start is to be sent once the controller can take it
     handled = restarts = refusals = 0  # stops of tracking dealt with; restarts; refusals
+    tracked = False                   # a ~/start succeeded
     while time.monotonic() < deadline:
         time.sleep(POLL_S)
         for child in children:
@@ -141,6 +142,7 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
             response = start_future.result()
             start_future = None
             if response.success:
+                tracked = True
                 log(f'demo: {response.message}')
             elif NO_FRESH_STATE in response.message and refusals < START_RETRIES:
                 refusals += 1
@@ -171,5 +173,8 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
             last_report = time.monotonic()
             log(f'demo: {last_report - started:5.1f} s, {recorder.writer.count} messages '
                 'recorded')
+    if not tracked:
+        raise BaxterCtrlError(f'tracking did not start within {duration_s + STARTUP_TIMEOUT_S:g}'
+                              f' s: waiting for {recorder.waiting_for()}')
     raise BaxterCtrlError(f'the run did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s'
                           ' of its start')

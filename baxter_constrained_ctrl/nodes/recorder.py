@@ -63,6 +63,15 @@ class BagRecorder(Node):
         return {self.joint_state_topic, self.command_topic, DIAGNOSTICS_TOPIC} <= self.heard and \
             self.robot_ready and 'stale_input' not in self.faults
 
+    def waiting_for(self) -> str:
+        """Return what `hears_everything` still waits for, in words."""
+        missing = sorted({self.joint_state_topic, self.command_topic, DIAGNOSTICS_TOPIC}
+                         - self.heard)
+        why = [f'nothing heard on {", ".join(missing)}'] if missing else []
+        if self.faults:
+            why.append(f"the controller's faults: {', '.join(sorted(self.faults))}")
+        return '; '.join(why) or 'nothing'
+
     def _make_callback(self, topic: str):
         def record(data: bytes) -> None:
             self.writer.write(topic, self.get_clock().now().nanoseconds, data)
