@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ..errors import InvalidInput, ModelError, StaleStateError
+from ..errors import InvalidInput, ModelError, shown, StaleStateError
 from ..interface import BASE_FRAME
 from ..resources import urdf_path
 
@@ -95,7 +95,7 @@ class ArmModel:
         """Return the Pinocchio frame id of a link (BODY frame) or raise `ModelError`."""
         if not self.model.existFrame(link, pin.BODY):
             links = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
-            raise ModelError(f'unknown link {link!r}; links are {links}')
+            raise ModelError(f'unknown link {shown(link)}; links are {links}')
         return self.model.getFrameId(link, pin.BODY)
 
     def link_joint_index(self, link: str) -> int:
@@ -106,10 +106,10 @@ class ArmModel:
         """Register ``point`` as an operational frame called ``name``; return its frame id."""
         offset = np.asarray(point.offset_m, dtype=float)
         if offset.shape != (3,) or not np.all(np.isfinite(offset)):
-            raise ModelError(f'offset of point {name!r} must be 3 finite numbers [m], '
-                             f'got {point.offset_m!r}')
+            raise ModelError(f'offset of point {shown(name)} must be 3 finite numbers [m], '
+                             f'got {shown(point.offset_m)}')
         if name in self._points:
-            raise ModelError(f'point {name!r} is already defined')
+            raise ModelError(f'point {shown(name)} is already defined')
         parent = self.link_frame_id(point.link)
         link_frame = self.model.frames[parent]
         placement = link_frame.placement * pin.SE3(np.eye(3), offset)
@@ -150,6 +150,22 @@ class ArmModel:
         if not math.isfinite(sum(q.tolist())):  # a NaN or an inf makes the sum so (and fast)
             raise InvalidInput(f'joint configuration has a non-finite value: {q.tolist()}')
         q.setflags(write=False)
+        return q
+
+    def check_within_limits(self, q: npt.ArrayLike, what: str) -> np.ndarray:
+        """
+        Return ``q`` checked (`check_configuration`) and within the angle limits [rad].
+
+        Raises `InvalidInput` naming ``what`` and every joint outside, with its value and
+        limits: a run must not start where the arm cannot be.
+        """
+        q = self.check_configuration(q)
+        outside = [f'{name} = {value:g} not in [{lo:.4f}, {hi:.4f}]'
+                   for name, value, lo, hi in zip(self.joint_names, q.tolist(),
+                                                  self.lower_limits_rad, self.upper_limits_rad)
+                   if not lo <= value <= hi]
+        if outside:
+            raise InvalidInput(f'{what} is outside the joint limits [rad]: {"; ".join(outside)}')
         return q
 
     def compute(self, q: npt.ArrayLike, hessians: bool = False) -> 'KinematicState':

@@ -32,6 +32,10 @@ MAX_RESTARTS = 2
 RESTART_BLOCKERS = frozenset({'robot_disabled', 'other_commander', 'invalid_input',
                               'start_failed', 'near_singularity'})
 """A stop of tracking with one of these is not a lost joint state: the demo ends."""
+START_RETRIES = 5
+"""Times a ~/start refused for want of a fresh joint state is asked again."""
+NO_FRESH_STATE = 'no fresh valid joint state'
+"""How the controller's ~/start says it has no fresh joint state to start from."""
 
 
 def _parameter_file(config_file: Path, duration_s: float | None,
@@ -64,6 +68,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     from ..bagtools.analysis import analyze_bag
     from ..bagtools.bagio import BagWriter, LIVE_CHUNK_S, topics_for, write_bag_info
     from .recorder import BagRecorder
+    from .lifecycle import ros_arguments
 
     config_file = Path(config_file) if config_file else config_path('controller')
     bag_path = Path(bag) if bag else Path('out') / time.strftime('demo-%Y%m%d-%H%M%S')
@@ -77,7 +82,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     write_bag_info(bag_path)
     duration = config.duration
     # no rclpy signal handlers: Ctrl-C / SIGTERM reach our finally with the context alive
-    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=ros_arguments([]), signal_handler_options=SignalHandlerOptions.NO)
     recorder = BagRecorder(writer, topics, config.joint_state_topic,
                            config.resolved_command_topic)
     executor = SingleThreadedExecutor()
@@ -111,11 +116,14 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
     """
     Start tracking once the recorder receives both nodes' topics; return when done.
 
-    The demo is the operator: when the controller stopped tracking because its joint
-    states stopped coming (it then waits, idle, for a ~/start), the demo starts it again
-    from the arm's pose once they are back, at most `MAX_RESTARTS` times, each with a
-    new deadline. Returns how many times it did; any other stop of tracking (a ~/stop,
-    `RESTART_BLOCKERS`) raises `BaxterCtrlError` with its faults.
+    The first ~/start goes once the controller has joint states too (`BagRecorder.
+    hears_everything`); a ~/start refused for want of a fresh joint state is asked again,
+    at most `START_RETRIES` times. The demo is the operator: when the controller stopped
+    tracking because its joint states stopped coming (it then waits, idle, for a
+    ~/start), the demo starts it again from the arm's pose once they are back, at most
+    `MAX_RESTARTS` times, each with a new deadline. Returns how many times it did; any
+    other stop of tracking (a ~/stop, `RESTART_BLOCKERS`) raises `BaxterCtrlError` with
+    its faults.
     """
     from std_srvs.srv import Trigger
     started = time.monotonic()
@@ -123,24 +131,32 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
     last_report = started
     start_client = recorder.create_client(Trigger, private_name(START_SERVICE))
     start_future = None               # a ~/start call not answered yet
-    asked = False                     # the first ~/start was sent
-    handled = restarts = 0            # stops of tracking dealt with; restarts made
+    start_due = True                  # a ~/start is to be sent once the controller can take it
+    handled = restarts = refusals = 0  # stops of tracking dealt with; restarts; refusals
+    tracked = False                   # a ~/start succeeded
     while time.monotonic() < deadline:
         time.sleep(POLL_S)
         for child in children:
             if child.poll() is not None:
                 raise BaxterCtrlError(f'a node exited early with status {child.returncode}')
-        if not asked and recorder.hears_everything() and start_client.service_is_ready():
-            start_future, asked = start_client.call_async(Trigger.Request()), True
+        if start_due and recorder.hears_everything() and start_client.service_is_ready():
+            start_future, start_due = start_client.call_async(Trigger.Request()), False
         if start_future is not None and start_future.done():
             response = start_future.result()
-            if not response.success:
-                raise BaxterCtrlError(f'the controller refused to start: {response.message}')
-            log(f'demo: {response.message}')
             start_future = None
+            if response.success:
+                tracked = True
+                log(f'demo: {response.message}')
+            elif NO_FRESH_STATE in response.message and refusals < START_RETRIES:
+                refusals += 1
+                start_due = True      # again, once the controller's joint states are fresh
+                log(f'demo: the controller has no fresh joint state yet; asking again '
+                    f'({refusals} of at most {START_RETRIES})')
+            else:
+                raise BaxterCtrlError(f'the controller refused to start: {response.message}')
         if recorder.finished:
             return restarts
-        if start_future is None and len(recorder.stops) > handled:
+        if start_future is None and not start_due and len(recorder.stops) > handled:
             faults = recorder.stops[handled]
             if faults & RESTART_BLOCKERS or 'stale_input' not in faults:
                 raise BaxterCtrlError('the controller stopped tracking' + (
@@ -154,11 +170,14 @@ def _wait_until_done(recorder, children, duration_s: float, log) -> int:
                 log(f'demo: the controller stopped on stale joint states (no joint state '
                     f"for longer than joint_state_timeout); starting it again from the arm's "
                     f'pose ({restarts} of at most {MAX_RESTARTS})')
-                start_future = start_client.call_async(Trigger.Request())
+                start_due = True
                 deadline = time.monotonic() + duration_s + STARTUP_TIMEOUT_S
         if time.monotonic() - last_report > 5.0:
             last_report = time.monotonic()
             log(f'demo: {last_report - started:5.1f} s, {recorder.writer.count} messages '
                 'recorded')
+    if not tracked:
+        raise BaxterCtrlError(f'tracking did not start within {duration_s + STARTUP_TIMEOUT_S:g}'
+                              f' s: waiting for {recorder.waiting_for()}')
     raise BaxterCtrlError(f'the run did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s'
                           ' of its start')

@@ -129,7 +129,9 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        'paged out or faulted in during a period (as ros2_control lock_memory); refused '
        'without permission: one warning'),
     _S('cpu_affinity', '', "CPUs the control thread may run on, e.g. '1' or '0,2-3' "
-       "(sched_setaffinity); '' = any"),
+       "(sched_setaffinity); '' = any",
+       pattern=r'\s*(\d+\s*(-\s*\d+\s*)?)?(,\s*(\d+\s*(-\s*\d+\s*)?)?)*',
+       form="a list of CPUs such as '1' or '0,2-3' ('' = any)"),
     _S('step_budget', 0.5, "the control step's p99, timed at start-up, must fit this share "
        'of T, or the node refuses to start (naming the rate it would hold)', lo=0.0, hi=1.0,
        positive=True),
