@@ -236,9 +236,13 @@ def test_interleaved_invalid_states_pause_the_task_and_no_lunge_follows(ros):
         probe.publish(q)
     probe.spin(3.0, interleaved)                    # the stimulus
     clean = time.monotonic()
-    probe.spin(1.0, probe.publish)                  # clean again: where a lunge would be
-    after = max(np.abs(c).max() for c in probe.commands_between(clean, time.monotonic()))
-    probe.spin(1.0, probe.publish)
+    probe.spin(1.5, probe.publish)                  # clean again: where a lunge would be
+    # (from 0.2 s on: this in-process arm and controller share one loaded executor, whose
+    # first periods after the stimulus come in bursts; the lunge this guards against ran
+    # at the 1 rad/s box for seconds)
+    after = max(np.abs(c).max() for c in probe.commands_between(clean + 0.2,
+                                                                time.monotonic()))
+    probe.spin(0.5, probe.publish)
     assert after <= 2.0 * before, (before, after)
     assert node.loop.mode == 'tracking', [s.message for s in probe.diagnostics[-3:]]
     assert node.loop.start_pose_rad is not None

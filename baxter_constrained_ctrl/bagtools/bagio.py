@@ -20,7 +20,6 @@ from rosbags.interfaces import (
     Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime)
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
-import yaml
 
 from ..errors import BagError, InvalidParameter
 from ..interface import (BASE_FRAME, COMMAND_MESSAGES, COMMAND_TOPICS, JOINT_STATE_TOPIC,
@@ -78,8 +77,8 @@ def bag_format_version(bag: str | Path) -> int:
     if not path.is_file():
         return 1
     try:
-        version = yaml.safe_load(path.read_text()).get('format_version')
-    except (yaml.YAMLError, AttributeError, OSError, UnicodeDecodeError):
+        version = load_yaml(read_text(path, 'bag info'), str(path)).get('format_version')
+    except (InvalidParameter, AttributeError):
         version = None
     if not isinstance(version, int) or isinstance(version, bool) or version < 1:
         raise BagError(f'{path}: expected format_version: <a whole number>, got '

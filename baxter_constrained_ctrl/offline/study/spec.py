@@ -22,12 +22,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
 
 from ..closed_loop import PlantTiming
 from ...errors import InvalidParameter
 from ...interface import SIMULATION_PLANTS, SYNCHRONOUS
 from ...params import CONTROLLER_PARAMETERS, validate
+from ...params.schema import load_yaml, read_text
 from ...resources import config_path, share_directory
 
 PLANT_NAMES = SIMULATION_PLANTS
@@ -111,12 +111,10 @@ def _plain(value: Any) -> Any:
 def read_spec_file(path: str | Path) -> StudySpec:
     """Read and check a spec file; ``config`` paths are taken relative to the file first."""
     path = Path(path)
-    try:
-        document = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise InvalidSpec(f'cannot read study spec {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise InvalidSpec(f'{path} is not valid YAML: {exc}') from None
+    try:                               # the package's file rules (params.schema)
+        document = load_yaml(read_text(path, 'study spec'), str(path))
+    except InvalidParameter as exc:
+        raise InvalidSpec(str(exc)) from None
     try:
         return load_spec(document, base_dir=path.parent)
     except InvalidSpec as exc:

@@ -20,6 +20,7 @@ import yaml
 
 from .spec import InvalidSpec
 from ...errors import BaxterCtrlError
+from ...params.schema import load_yaml, read_text
 
 
 class UnwritableOutput(BaxterCtrlError):
@@ -70,7 +71,7 @@ class ResultStore:
             if not resume:
                 raise InvalidSpec(f'{self.directory} holds a study already; --resume finishes '
                                   'it, or give a new --out directory')
-            held = yaml.safe_load(spec_file.read_text())
+            held = load_yaml(read_text(spec_file, 'study spec'), str(spec_file))
             if held != dict(spec):
                 keys = sorted(k for k in set(held or {}) | set(spec)
                               if (held or {}).get(k) != spec.get(k))
@@ -141,7 +142,7 @@ def load_spec_as_run(directory: str | Path) -> dict[str, Any]:
     path = Path(directory) / SPEC
     if not path.is_file():
         raise InvalidSpec(f'{directory} holds no study ({path} does not exist)')
-    return yaml.safe_load(path.read_text())
+    return load_yaml(read_text(path, 'study spec'), str(path))
 
 
 def is_nan(value: Any) -> bool:
