@@ -18,7 +18,7 @@ from typing import Iterable
 
 import numpy as np
 
-from .bagio import bag_format_version, check_bag_directory, read_bag
+from .bagio import bag_format_version, check_bag_directory, read_bag, read_until_damaged
 from ..errors import BagError, BaxterCtrlError, SingularConfiguration
 from ..factory import build_constrained_arm
 from ..interface import (COMMAND_MESSAGES, CONTROLLER_NODE, DESIRED_TOPIC, JOINT_STATE_TOPIC,
@@ -418,15 +418,7 @@ FORMAT_1_DEFAULTS = {'constraint_anchor': 'body', 'self_motion_speed': 0.0,
 
 def read_records(path: str | Path) -> tuple[list, str | None]:
     """Return the messages of a bag as far as they read, and why reading stopped (or None)."""
-    records, error = [], None
-    try:
-        for message in read_bag(path):
-            records.append(message)
-    except BagError as exc:
-        if not records:
-            raise
-        error = str(exc)
-    return records, error
+    return read_until_damaged(read_bag(path))
 
 
 def analyze_bag(path: str | Path, config_file: str | None = None) -> dict:
