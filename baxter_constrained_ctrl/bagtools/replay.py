@@ -81,24 +81,23 @@ def replay_run(data, config: ControllerConfig) -> dict:
     latency = acting_latency_s(config)
     history = CommandHistory.for_config(config)
     halts = _halts(data, tracking, joints, T)
-    clock = _loop_clock
     for k, (stamp, m) in enumerate(tracking):
         if k in halts:                      # zeros from the first halted period on
-            history.record(clock(tracking[k - 1][1]) + T + latency, None)
+            history.record(_loop_clock(tracking[k - 1][1]) + T + latency, None)
         # section 11, as the live loop did: the lag it predicted over is in the metrics
         lag = m.get(Metric.PREDICTION_LAG_MS, 0.0) * 1e-3 if config.delay_compensation else 0.0
         executed = _executed(m, joints)          # what the arm got
         if stamp in data.states:                 # else its joint state was not recorded
             try:
                 outcome = compute_period(system, controller, history, anchor,
-                                         data.states[stamp][0], clock_s=clock(m),
+                                         data.states[stamp][0], clock_s=_loop_clock(m),
                                          t_s=m[Metric.T_S], lag_s=lag, latency_s=latency)
             except SingularConfiguration:
                 outcome = None
             if outcome is not None:
                 replayed.append(outcome.command.theta_dot)
                 recorded.append(executed)
-        history.record(clock(m) + latency, executed)
+        history.record(_loop_clock(m) + latency, executed)
     difference = np.array(replayed) - np.array(recorded)
     unmatched = _not_recorded(data, tracking, joints)
     return {

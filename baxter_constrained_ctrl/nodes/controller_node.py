@@ -168,24 +168,25 @@ class ControllerNode(StartupParameters, Node):
             self.get_logger().warn(f'joint state refused: {fault.message}',
                                    throttle_duration_sec=1.0)
 
+    def _live_publishers(self, topic: str) -> list[tuple[str, bytes]]:
+        """Return ``(node, endpoint id)`` of every live publisher on ``topic`` (the graph)."""
+        # a process killed leaves its endpoints in the graph until their lease ends, under
+        # no node name: it publishes nothing any more
+        return [(f'{i.node_namespace.rstrip("/")}/{i.node_name}', bytes(i.endpoint_gid))
+                for i in self.get_publishers_info_by_topic(topic)
+                if i.node_name != UNKNOWN_NODE]
+
     def _check_other_commanders(self) -> None:
         """One controller per arm: halt while another node publishes on our command topic."""
         # by count, not by name: two controllers may well both be called controller_node
-        publishers = [i for i in self.get_publishers_info_by_topic(self.command.topic_name)
-                      if i.node_name != UNKNOWN_NODE]
-        others = []
-        if len(publishers) > 1:
-            others = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in publishers]
-        self.loop.set_other_commanders(others)
+        publishers = self._live_publishers(self.command.topic_name)
+        self.loop.set_other_commanders([name for name, _ in publishers]
+                                       if len(publishers) > 1 else [])
 
     def _check_joint_state_sources(self) -> None:
         """One robot per controller: halt while more than one node publishes joint states."""
-        publishers = self.get_publishers_info_by_topic(self.loop.config.joint_state_topic)
-        # a process killed leaves its endpoints in the graph until their lease ends, under
-        # no node name: it publishes nothing any more
-        self.loop.set_joint_state_publishers([
-            (f'{i.node_namespace.rstrip("/")}/{i.node_name}', bytes(i.endpoint_gid))
-            for i in publishers if i.node_name != UNKNOWN_NODE])
+        self.loop.set_joint_state_publishers(
+            self._live_publishers(self.loop.config.joint_state_topic))
 
     def _on_timer(self) -> None:
         called = time.monotonic()
