@@ -45,6 +45,7 @@ from .markers import marker_specs, serialize_marker_array
 from .parameters import declare_all, StartupParameters
 from .periodic import QuietCollector, QuietTasks, spin_periodic
 from .ros_common import LATCHED, stamp_ns
+from .task_server import TaskServer
 from ..errors import BaxterCtrlError
 from ..interface import (BASE_FRAME, CONTROLLER_NODE, DESIRED_TOPIC, MARKERS_TOPIC, Metric,
                          METRICS_TOPIC, ROBOT_DESCRIPTION_TOPIC, START_SERVICE, STOP_SERVICE,
@@ -117,6 +118,7 @@ class ControllerNode(StartupParameters, Node):
         self.create_service(Trigger, STOP_SERVICE, self._on_stop)
         self.housekeeping.append((COMMANDER_CHECK_PERIOD_S, self._check_other_commanders))
         self.housekeeping.append((COMMANDER_CHECK_PERIOD_S, self._check_joint_state_sources))
+        self.tasks = TaskServer(self)
         self.period_s = 1.0 / config.rate_hz
         self._timer_origin = time.monotonic()
         self._periods = 0
@@ -206,6 +208,7 @@ class ControllerNode(StartupParameters, Node):
         output = self.loop.step(called)
         self.command.publish(output.theta_dot)
         published = time.monotonic()
+        self.tasks.after_period(output)
         stamp = self.get_clock().now().to_msg()
         if output.metrics:
             output.metrics[Metric.PERIOD_LATENESS_MS] = (called - scheduled) * 1e3
@@ -225,7 +228,7 @@ class ControllerNode(StartupParameters, Node):
                               output.constraint_position_m,
                               output.metrics[Metric.CONSTRAINT_ERROR_MM])
         self.diagnostics.publish(output, self.loop.controller_name, self.loop.fallbacks,
-                                 self.skipped_periods, self._overloaded)
+                                 self.skipped_periods, self._overloaded, self.tasks.status())
         if not output.input_age_s <= self.loop.config.joint_state_timeout:
             self._say_no_input(output.input_age_s)
         self.busy_s = time.monotonic() - called

@@ -29,16 +29,20 @@ class Diagnostics:
         self._last: tuple[tuple | None, float] = (None, -1.0)
 
     def publish(self, output: LoopOutput, controller: str, fallbacks: int,
-                skipped_periods: int, node_fault: Fault | None = None) -> None:
+                skipped_periods: int, node_fault: Fault | None = None,
+                task: dict[str, str] | None = None) -> None:
         """
         Publish the status of the period that produced ``output`` if it is due.
 
-        ``node_fault`` is the node's own (``overloaded``), beside the loop's.
+        ``node_fault`` is the node's own (``overloaded``), beside the loop's; ``task`` the
+        task interface's key/values (`TaskServer.status`), a change of which is published
+        at once.
         """
         if node_fault is not None:
             output = output._replace(faults=output.faults + (node_fault,))
         names = tuple(f.name for f in output.faults)
-        key = (output.mode, names)
+        task = task or {}
+        key = (output.mode, names, tuple(task.values()))
         now = now_s(self.node)
         if key == self._last[0] and now - self._last[1] < DIAGNOSTIC_PERIOD_S:
             return
@@ -56,7 +60,8 @@ class Diagnostics:
                          KeyValue(key='faults', value=','.join(names)),
                          KeyValue(key='fallbacks', value=str(fallbacks)),
                          KeyValue(key='skipped_periods', value=str(skipped_periods)),
-                         KeyValue(key='input_age_s', value=f'{output.input_age_s:.4f}')]
+                         KeyValue(key='input_age_s', value=f'{output.input_age_s:.4f}'),
+                         *(KeyValue(key=k, value=v) for k, v in task.items())]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.node.get_clock().now().to_msg()
         self.publisher.publish(msg)

@@ -89,12 +89,16 @@ class _Events:
 def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
                    plant: str = 'kinematic', timing: PlantTiming = PlantTiming(),
                    keep_records: bool = False,
-                   progress: Callable[[int, int], None] | None = None) -> RunReport:
+                   progress: Callable[[int, int], None] | None = None,
+                   script: Callable[[ControlLoop, float], bool] | None = None) -> RunReport:
     """
     Run the live loop on ``config`` against ``plant`` from theta(0); return the report.
 
     A theta(0) outside the joint limits is refused (`InvalidInput`). A run that the loop
     halted and did not finish says why in ``tracking_lost`` (the first halt's faults).
+    ``script(loop, t)``, if given, runs before every period (goals, streamed inputs, as
+    the node's callbacks would) and ends the run by returning False; ``duration`` then
+    bounds it.
     """
     if plant not in PLANTS:
         raise InvalidParameter(f'plant must be one of {", ".join(PLANTS)}, got {shown(plant)}')
@@ -119,15 +123,17 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         while events.arrivals and events.arrivals[0][0] <= t:
             arrival, stamp, q = events.arrivals.popleft()
             loop.on_joint_state(loop.joints, q, int(round(stamp * 1e9)), arrival, stamp)
+        if script is not None and not script(loop, t):
+            break
         started = time.perf_counter()
         output = loop.step(t)
-        if loop.mode == DONE:
+        if loop.supervisor.mode == DONE:       # the built-in path's end (a task holds on)
             break
         theta_dot = output.theta_dot
         if step_times and output.mode != TRACKING and output.faults and not first_halt:
             first_halt = f'halted at t = {t:.2f} s: ' + '; '.join(
                 f'{f.name}: {f.message}' for f in output.faults)
-        if output.mode == TRACKING and output.metrics:
+        if output.metrics:
             step_times.append(time.perf_counter() - started)
             t_traj = loop.task_time_s(t)
             actual = loop.system.evaluate(arm_plant.q, False, loop.anchor)
@@ -153,7 +159,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         raise InvalidParameter(f'the controller never tracked against the {plant} plant '
                                f'(last mode {loop.mode}{why}); check the configuration')
     summary = metrics.summary()
-    lost = '' if loop.mode == DONE else (first_halt or f'the run did not reach its end '
+    lost = '' if loop.mode == DONE or script is not None else (first_halt or f'the run did not reach its end '
                                          f'(mode {loop.mode})')
     return RunReport(
         controller=loop.controller_name, alpha=config.alpha, scaling=config.scaling,

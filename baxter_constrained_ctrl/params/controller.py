@@ -13,6 +13,7 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 from .schema import ParameterSpec, validate
+from .task import TASK_PARAMETERS
 from ..errors import InvalidParameter
 from ..interface import (BAXTER_COMMAND_TOPIC, COMMAND_TIMEOUT_TOPIC, command_topic_for,
                          COMMAND_TYPES, JOINT_STATE_RATE_TOPIC, JOINT_STATE_TOPIC,
@@ -155,7 +156,7 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        'replay)'),
     _S('command_latency', 0.0, 'time from the start of a period until its command acts on '
        'the arm [s] (section 11)', lo=0.0, hi=1.0),
-)
+) + TASK_PARAMETERS
 SPECS: dict[str, ParameterSpec] = {spec.name: spec for spec in CONTROLLER_PARAMETERS}
 
 

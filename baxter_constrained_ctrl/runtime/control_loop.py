@@ -23,13 +23,15 @@ from .metrics import period_metrics
 from .period import acting_latency_s, compute_period, prediction_lag_s
 from .prediction import CommandHistory
 from .supervisor import Supervisor
+from .tasks import Source, Tasks
 from ..controllers.base import Controller, singular_halt, Status
 from ..errors import BaxterCtrlError, SingularConfiguration
 from ..factory import (build_constrained_arm, build_controller, build_trajectory,
                        constraint_anchor, gains_of, warm_up)
 from ..model.chain_constraint import ConstraintAnchor
 from ..params import ControllerConfig
-from ..trajectory import Trajectory
+from ..task import check_goal, GoalCode, GoalResult, GoalStatistics, TaskPath, ToolPathGoal
+from ..trajectory import Hold, Sample, Trajectory
 
 IDLE, TRACKING, PAUSED, DONE = Mode.IDLE, Mode.TRACKING, Mode.PAUSED, Mode.DONE
 
@@ -55,7 +57,7 @@ class Run:
     start_s: float                     # on the loop's clock [s]
     start_q: np.ndarray                # [rad]
     start_stamp_ns: int
-    trajectory: Trajectory
+    trajectory: TaskPath               # the run's pieces (`Tasks` switches them)
     anchor: ConstraintAnchor | None    # what the controller holds (None: body mode)
     start_anchor: ConstraintAnchor     # the start pose's plane, in both modes
 
@@ -88,6 +90,7 @@ class ControlLoop:
         self.supervisor = Supervisor(config.autostart, config.resume_timeout)
         self._history = CommandHistory.for_config(config)   # what the arm executes (11)
         self._run: Run | None = None
+        self.tasks = Tasks()
 
     def warm_up(self) -> None:
         """Run every compiled kernel once: loaded from the cache, or compiled (`warm_up`)."""
@@ -102,7 +105,27 @@ class ControlLoop:
 
     # --- commands from the services / parameters ----------------------------------------
     def start(self, now_s: float) -> str:
-        """Begin the trajectory from the latest valid pose; return why not, or ''."""
+        """
+        Begin the built-in trajectory from the latest valid pose; return why not, or ''.
+
+        While a goal or the servo stream is followed, the desired point first comes to
+        rest (``stop_time``) and the trajectory begins there (the goal ends ABORTED);
+        while the trajectory itself runs or the run is paused, refused with the reason.
+        """
+        mode = self.supervisor.mode
+        if mode == PAUSED:
+            return 'cannot start: the run is paused (it resumes by itself, or call ~/stop)'
+        if mode == TRACKING and self.tasks.source is Source.PATH:
+            return ('cannot start: the built-in trajectory is running; call ~/stop first '
+                    '(a start never restarts a path silently)')
+        if mode == TRACKING:
+            self.tasks.preempt_with_path(self.task_time_s(now_s), self.config,
+                                         self._path.moved_to)
+            return ''
+        return self._begin(now_s, Source.PATH)
+
+    def _begin(self, now_s: float, source: Source) -> str:
+        """Begin a run from the latest valid pose (the built-in path, or a hold); why not."""
         latest = self.gate.latest
         if latest is None or self.gate.is_stale(now_s):
             return 'no fresh valid joint state to start from'
@@ -116,18 +139,103 @@ class ControlLoop:
         halt = singular_halt(evaluation, self.config.singular_sigma_min)
         if halt is not None:               # the controller could only halt from here
             return f'cannot start: {halt.detail}'
-        trajectory = self._path.moved_to(evaluation.tool_position_m)
+        tool = evaluation.tool_position_m
+        trajectory = (TaskPath(self._path.moved_to(tool)) if source is Source.PATH
+                      else TaskPath(Hold(tool, 0.0), ends_run=False))
         # the plane (line, point) the run starts on; held in B with constraint_anchor world
         self._run = Run(now_s, latest.q, latest.stamp_ns, trajectory,
                         constraint_anchor(self.config, self.system, evaluation),
                         self.system.anchor_at(evaluation))
         self._controller.start(evaluation, trajectory)
         self.supervisor.started()          # the history stays: a command may still act
+        self.tasks.begin_run(trajectory, source)
         return ''
+
+    # --- tasks given at run time (goals, the servo stream) -----------------------------
+    def follow(self, goal_id, goal: ToolPathGoal, now_s: float) -> GoalResult | None:
+        """
+        Begin ``goal`` now from the desired point; its result if it cannot run.
+
+        Refused as ``ROBOT_NOT_READY`` (no fresh state, robot not enabled, a fault, the run
+        paused) or ``INVALID_GOAL`` (`check_goal`), with the reason; nothing moves then.
+        """
+        def refused(code: GoalCode, why: str) -> GoalResult:
+            return GoalResult(goal_id, code, why, GoalStatistics())
+        refusal = self.goal_refusal(goal, now_s)
+        if refusal is not None:
+            return refused(*refusal)
+        if self.supervisor.mode != TRACKING:
+            why = self._begin(now_s, Source.HOLD)
+            if why:
+                return refused(GoalCode.ROBOT_NOT_READY, why)
+        self.tasks.follow(goal_id, goal, self.task_time_s(now_s), self.config)
+        return None
+
+    def goal_refusal(self, goal: ToolPathGoal, now_s: float) -> tuple[GoalCode, str] | None:
+        """Return why ``goal`` may not begin now (code, reason), or None (no side effect)."""
+        why = self._task_refusal(now_s)
+        if why:
+            return GoalCode.ROBOT_NOT_READY, why
+        try:
+            state = self._desired_state(now_s)
+        except SingularConfiguration as exc:
+            return GoalCode.ROBOT_NOT_READY, f'cannot start: {exc}'
+        why = check_goal(goal, state, self.config.max_tool_speed)
+        return (GoalCode.INVALID_GOAL, why) if why else None
+
+    def cancel(self, goal_id, now_s: float) -> bool:
+        """Bring ``goal_id`` to rest along its path (`stop_time`); False if it is not running."""
+        return self.tasks.cancel(goal_id, self.task_time_s(now_s), self.config)
+
+    def start_servo(self, now_s: float) -> str:
+        """Follow the streamed inputs from now (a goal ends ABORTED); return why not, or ''."""
+        why = self._task_refusal(now_s)
+        if why:
+            return why
+        if self.supervisor.mode != TRACKING:
+            return self._begin(now_s, Source.SERVO)
+        self.tasks.start_servo(self.task_time_s(now_s), self.config)
+        return ''
+
+    def servo_input(self, now_s: float, target_m: np.ndarray | None = None,
+                    velocity_m_s: np.ndarray | None = None) -> str:
+        """
+        Follow a streamed tool target [m] or velocity [m/s] (base frame); why it is ignored.
+
+        Outside servoing it starts servoing only with ``servo_autostart``.
+        """
+        if self.supervisor.mode != TRACKING or self.tasks.source is not Source.SERVO:
+            if not self.config.servo_autostart:
+                return 'servoing is off: call ~/start_servo first (or set servo_autostart)'
+            why = self.start_servo(now_s)
+            if why:
+                return why
+        self.tasks.servo(self.task_time_s(now_s), now_s, self.config, target_m=target_m,
+                         velocity_m_s=velocity_m_s)
+        return ''
+
+    def _task_refusal(self, now_s: float) -> str:
+        """Return why no task may begin now, or ''."""
+        latest = self.gate.latest
+        if latest is None or self.gate.is_stale(now_s):
+            return 'no fresh valid joint state'
+        if self.gate.fault is not None:
+            return f'the joint states are refused: {self.gate.fault.message}'
+        if self.supervisor.mode == PAUSED:
+            return 'the run is paused (a halt that has not cleared yet)'
+        return self.supervisor.start_refusal()
+
+    def _desired_state(self, now_s: float) -> Sample:
+        """Return the desired point now: on the run's path, or the tool at rest when idle."""
+        if self.supervisor.mode == TRACKING:
+            return self._run.trajectory.sample(self.task_time_s(now_s))
+        tool = self.system.evaluate(self.gate.latest.q, False).tool_position_m
+        return Sample(tool, np.zeros(3))
 
     def stop(self) -> None:
         """Zero velocity, idle, until `start` (autostart does not restart a stopped loop)."""
         self.supervisor.stop()
+        self.tasks.halted('stopped by ~/stop')
 
     def set_robot_ready(self, ready: bool, reason: str = '') -> None:
         """
@@ -167,7 +275,7 @@ class ControlLoop:
         if 'controller' in changes and changes['controller'] != self._controller.name:
             self._controller = build_controller(self.config, self.system, live=self.live)
             latest = self.gate.latest
-            if self.mode == TRACKING and latest is not None:
+            if self.supervisor.mode == TRACKING and latest is not None:
                 evaluation = self.system.evaluate(latest.q, self._controller.needs_gradients,
                                                   self.anchor)
                 self._controller.start(evaluation, self._run.trajectory)
@@ -176,8 +284,9 @@ class ControlLoop:
     # --- what it is doing ---------------------------------------------------------------
     @property
     def mode(self) -> Mode:
-        """Return what the loop is doing (idle, tracking, done)."""
-        return self.supervisor.mode
+        """Return what the loop is doing (idle, tracking, paused, done: holding or ended)."""
+        mode = self.supervisor.mode
+        return DONE if mode == TRACKING and self.tasks.source is Source.HOLD else mode
 
     @property
     def controller(self) -> Controller:
@@ -235,9 +344,11 @@ class ControlLoop:
             why = self.start(now_s)
             if why:
                 faults.append(Fault(FaultName.START_FAILED, why))
-        if self.mode == PAUSED and not faults:
+        if self.supervisor.mode == PAUSED and not faults:
             self._resume(now_s)
-        if self.mode != TRACKING or faults:
+        if self.supervisor.mode == IDLE and self.tasks.source is not None:
+            self.tasks.halted(faults[0].message if faults else 'halted')
+        if self.supervisor.mode != TRACKING or faults:
             return self._halt(faults, age, stamp, now_s)
         run = self._run
         t = self.task_time_s(now_s)
@@ -272,11 +383,15 @@ class ControlLoop:
         p_d = run.trajectory.sample(t_m).position_m
         error = p_d - measured.tool_position_m
         deviation = run.start_anchor.deviation_m(measured.constraint_position_m)
+        constraint_error = float(np.abs(deviation).max())
+        self.tasks.observe(t, now_s, float(np.linalg.norm(error)), constraint_error,
+                           measured.w_M, measured.w_C, command.status is Status.FALLBACK,
+                           self.config)
         metrics = period_metrics(
             evaluation.w_M, evaluation.w_C,
             float(np.abs(evaluation.constraint_velocity(theta_dot)).max()), error,
             time.perf_counter() - started, age, t, self.config.alpha, self.fallbacks,
-            self.joints, theta_dot, constraint_error_m=float(np.abs(deviation).max()),
+            self.joints, theta_dot, constraint_error_m=constraint_error,
             prediction_lag_s=lag,
             start_state_age_s=(latest.stamp_ns - run.start_stamp_ns) * 1e-9,
             paused_s=self.supervisor.paused_total_s)

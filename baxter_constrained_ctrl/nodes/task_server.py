@@ -1,0 +1,222 @@
+"""
+The controller's run-time task interfaces: the FollowToolPath action and streamed inputs.
+
+``~/follow_tool_path`` (baxter_constrained_ctrl_msgs/action/FollowToolPath): a goal is
+checked before it is accepted (`ControlLoop.goal_refusal`); a rejected one's reason goes
+to the log and ``/diagnostics`` (key ``goal_refused``). An accepted goal runs until its
+result (`runtime.tasks`): feedback at ``feedback_rate_hz``, published between periods;
+cancel brings the desired point to rest within ``stop_time``. ``~/tool_target``
+(geometry_msgs/PointStamped) and ``~/tool_velocity`` (geometry_msgs/TwistStamped, linear
+part; a non-zero angular part is refused) stream a target to the servo filter once
+``~/start_servo`` (std_srvs/Trigger) was called, or with ``servo_autostart``. Every
+switch of task is logged. Callbacks only convert messages and call the loop.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from action_msgs.msg import GoalStatus
+from baxter_constrained_ctrl_msgs.action import FollowToolPath
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import PointStamped, TwistStamped
+import numpy as np
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.task import Future
+from std_srvs.srv import Trigger
+
+from ..interface import (BASE_FRAME, FOLLOW_TOOL_PATH_ACTION, Metric, START_SERVO_SERVICE,
+                         TOOL_TARGET_TOPIC, TOOL_VELOCITY_TOPIC)
+from ..task import GoalCode, GoalResult, ToolPathGoal
+
+
+def duration_s(duration: Duration) -> float:
+    """Convert a builtin_interfaces/Duration to seconds."""
+    return duration.sec + duration.nanosec * 1e-9
+
+
+def seconds_to_duration(seconds: float) -> Duration:
+    """Convert seconds (finite, >= 0) to a builtin_interfaces/Duration."""
+    whole = math.floor(seconds)
+    return Duration(sec=int(whole), nanosec=min(int(round((seconds - whole) * 1e9)), 999_999_999))
+
+
+def goal_from_msg(request) -> ToolPathGoal:
+    """Return the ROS-free goal of a FollowToolPath goal message (SI units)."""
+    points = request.points
+    return ToolPathGoal(
+        times_s=np.array([duration_s(p.time_from_start) for p in points], dtype=float),
+        positions_m=np.array([(p.position.x, p.position.y, p.position.z) for p in points],
+                             dtype=float).reshape(-1, 3),
+        velocities_m_s=np.array([(p.velocity.x, p.velocity.y, p.velocity.z) for p in points],
+                                dtype=float).reshape(-1, 3),
+        frame=request.header.frame_id, relative=request.relative,
+        path_tolerance_m=request.path_tolerance, goal_tolerance_m=request.goal_tolerance,
+        goal_time_tolerance_s=duration_s(request.goal_time_tolerance))
+
+
+def result_msg(result: GoalResult) -> FollowToolPath.Result:
+    """Return the action's result message of ``result``."""
+    s = result.statistics
+    return FollowToolPath.Result(
+        error_code=int(result.code), error_string=result.message,
+        max_error=s.max_error_m, rms_error=s.rms_error_m,
+        max_constraint_error=s.max_constraint_error_m, w_m=s.W_M, w_c=s.W_C,
+        fallbacks=s.fallbacks)
+
+
+class TaskServer:
+    """The action server, the streamed inputs and ``~/start_servo`` of one controller node."""
+
+    def status(self) -> dict[str, str]:
+        """Return the task's key/values for ``/diagnostics``: source, goal, last refusal."""
+        tasks = self.loop.tasks
+        return {'task': str(tasks.source or ''),
+                'goal': '' if tasks.goal is None else tasks.goal.goal_id.hex(),
+                'goal_refused': self.refused}
+
+    def __init__(self, node) -> None:
+        self.node = node
+        self.loop = node.loop
+        self._pending: dict[bytes, tuple[object, Future]] = {}
+        self.refused = ''                  # the last rejected goal's reason (diagnostics)
+        self._warned: set[str] = set()
+        self._last_output = None
+        self.server = ActionServer(
+            node, FollowToolPath, FOLLOW_TOOL_PATH_ACTION, self._execute,
+            goal_callback=self._on_goal, cancel_callback=self._on_cancel)
+        node.create_subscription(PointStamped, TOOL_TARGET_TOPIC, self._on_target, 10)
+        node.create_subscription(TwistStamped, TOOL_VELOCITY_TOPIC, self._on_velocity, 10)
+        node.create_service(Trigger, START_SERVO_SERVICE, self._on_start_servo)
+        node.housekeeping.append((1.0 / node.loop.config.feedback_rate_hz, self._feedback))
+
+    # --- the action ----------------------------------------------------------------------
+    def _on_goal(self, request) -> GoalResponse:
+        refusal = self.loop.goal_refusal(goal_from_msg(request), time.monotonic())
+        if refusal is None:
+            return GoalResponse.ACCEPT
+        self.refused = f'{refusal[0].name}: {refusal[1]}'
+        self.node.get_logger().warning(f'FollowToolPath goal rejected: {self.refused}')
+        return GoalResponse.REJECT
+
+    async def _execute(self, goal_handle):
+        goal_id = bytes(goal_handle.goal_id.uuid)
+        done = Future(executor=self.node.executor)
+        self._pending[goal_id] = (goal_handle, done)
+        refused = self.loop.follow(goal_id, goal_from_msg(goal_handle.request),
+                                   time.monotonic())
+        if refused is not None:        # accepted, but the state changed before it began
+            self._deliver(refused)
+        else:
+            self.node.get_logger().info(
+                f'FollowToolPath goal {goal_id.hex()[:8]} started: '
+                f'{len(goal_handle.request.points)} points')
+        self.log_switches()
+        return await done
+
+    def _on_cancel(self, goal_handle) -> CancelResponse:
+        goal_id = bytes(goal_handle.goal_id.uuid)
+        if self.loop.cancel(goal_id, time.monotonic()):
+            self.node.get_logger().info(f'FollowToolPath goal {goal_id.hex()[:8]} canceled: '
+                                        'coming to rest')
+            return CancelResponse.ACCEPT
+        return CancelResponse.REJECT
+
+    def after_period(self, output) -> None:
+        """Deliver the results of goals that ended in this period; keep its output."""
+        self._last_output = output
+        for result in self.loop.tasks.take_finished():
+            self._deliver(result)
+        if self.loop.tasks.switches:
+            self.log_switches()
+
+    def _deliver(self, result: GoalResult) -> None:
+        pending = self._pending.pop(result.goal_id, None)
+        if pending is None:
+            return
+        goal_handle, done = pending
+        if goal_handle.status == GoalStatus.STATUS_CANCELING:
+            goal_handle.canceled()
+        elif result.code is GoalCode.SUCCESSFUL:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        level = self.node.get_logger().info if result.code is GoalCode.SUCCESSFUL else \
+            self.node.get_logger().warning
+        level(f'FollowToolPath goal {result.goal_id.hex()[:8]} ended: {result.code.name} '
+              f'({result.message})')
+        done.set_result(result_msg(result))
+
+    def log_switches(self) -> None:
+        """Say in the log what replaced what (`Tasks.switches`)."""
+        for switch in self.loop.tasks.switches:
+            self.node.get_logger().info(f'task switch: {switch}')
+        self.loop.tasks.switches.clear()
+
+    def _feedback(self) -> None:
+        """Publish the active goal's feedback from the last period (between periods)."""
+        goal, output = self.loop.tasks.goal, self._last_output
+        if goal is None or output is None or not output.metrics:
+            return
+        pending = self._pending.get(goal.goal_id)
+        if pending is None:
+            return
+        t = self.loop.task_time_s(time.monotonic())
+        feedback = FollowToolPath.Feedback()
+        feedback.time_from_start = seconds_to_duration(max(t - goal.start_s, 0.0))
+        desired, actual = output.desired_position_m, output.tool_position_m
+        error = desired - actual
+        feedback.desired.x, feedback.desired.y, feedback.desired.z = desired.tolist()
+        feedback.actual.x, feedback.actual.y, feedback.actual.z = actual.tolist()
+        feedback.error.x, feedback.error.y, feedback.error.z = error.tolist()
+        metrics = output.metrics
+        feedback.constraint_error = metrics[Metric.CONSTRAINT_ERROR_MM] * 1e-3
+        feedback.w_m_now, feedback.w_c_now = metrics[Metric.W_M], metrics[Metric.W_C]
+        feedback.progress = goal.progress(t)
+        pending[0].publish_feedback(feedback)
+
+    # --- streamed inputs -------------------------------------------------------------------
+    def _on_start_servo(self, request, response):
+        why = self.loop.start_servo(time.monotonic())
+        self.log_switches()
+        response.success = not why
+        response.message = why or 'servoing: following ~/tool_target and ~/tool_velocity'
+        return response
+
+    def _on_target(self, msg: PointStamped) -> None:
+        target = np.array([msg.point.x, msg.point.y, msg.point.z])
+        self._stream(msg.header.frame_id, target, 'target_m')
+
+    def _on_velocity(self, msg: TwistStamped) -> None:
+        angular = (msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z)
+        if any(a != 0.0 for a in angular):
+            self._warn_once('angular', f'{TOOL_VELOCITY_TOPIC}: a non-zero angular part is '
+                            'refused (the tool point has a position only); message ignored')
+            return
+        linear = np.array([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])
+        self._stream(msg.header.frame_id, linear, 'velocity_m_s')
+
+    def _stream(self, frame: str, value: np.ndarray, kind: str) -> None:
+        if frame not in ('', BASE_FRAME):
+            self._warn_once(f'frame:{frame}', f'streamed input in frame {frame!r} refused: '
+                            f"give it in '{BASE_FRAME}'")
+            return
+        if not np.all(np.isfinite(value)):
+            self.node.get_logger().warning('streamed input with a non-finite value refused',
+                                           throttle_duration_sec=1.0)
+            return
+        why = self.loop.servo_input(time.monotonic(), **{kind: value})
+        if why:
+            self.node.get_logger().warning(f'streamed input ignored: {why}',
+                                           throttle_duration_sec=2.0)
+        elif self.loop.tasks.switches:
+            self.log_switches()
+
+    def _warn_once(self, key: str, text: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self.node.get_logger().warning(text)
+
+
+__all__ = ['duration_s', 'goal_from_msg', 'result_msg', 'seconds_to_duration', 'TaskServer']
