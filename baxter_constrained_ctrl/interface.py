@@ -47,6 +47,11 @@ METRICS_TOPIC = '~/metrics'
 MARKERS_TOPIC = '~/markers'
 START_SERVICE = '~/start'
 STOP_SERVICE = '~/stop'
+START_SERVO_SERVICE = '~/start_servo'
+TOOL_TARGET_TOPIC = '~/tool_target'
+TOOL_VELOCITY_TOPIC = '~/tool_velocity'
+FOLLOW_TOOL_PATH_ACTION = '~/follow_tool_path'
+"""baxter_constrained_ctrl_msgs/action/FollowToolPath: a timed path of the tool point."""
 
 
 def private_name(name: str, node: str = CONTROLLER_NODE) -> str:
@@ -130,9 +135,10 @@ def theta_dot_metrics(joints: Sequence[str]) -> list[str]:
 
 __all__ = ['BASE_FRAME', 'BAXTER_COMMAND_TOPIC', 'COMMAND_MESSAGES', 'COMMAND_TIMEOUT_TOPIC',
            'COMMAND_TOPICS', 'COMMAND_TYPES', 'command_topic_for', 'CONTROLLER_NODE',
-           'DESIRED_TOPIC', 'DIAGNOSTICS_TOPIC', 'HARDWARE_ID', 'JOINT_STATE_RATE_TOPIC',
-           'JOINT_STATE_TOPIC', 'MARKERS_TOPIC', 'Metric', 'METRICS_TOPIC', 'MOCK_NODE',
-           'NODE_NAMES', 'PLANTS', 'private_name', 'ROBOT_DESCRIPTION_TOPIC',
-           'ROBOT_STATE_TOPIC', 'SIMULATION_PLANTS', 'START_SERVICE', 'STOP_SERVICE',
-           'SYNCHRONOUS', 'theta_dot_metrics', 'THETA_DOT_PREFIX', 'TOOL_TOPIC', 'TOPIC_TYPES',
-           'VELOCITY_COMMAND_TOPIC', 'VELOCITY_MODE']
+           'DESIRED_TOPIC', 'DIAGNOSTICS_TOPIC', 'FOLLOW_TOOL_PATH_ACTION', 'HARDWARE_ID',
+           'JOINT_STATE_RATE_TOPIC', 'JOINT_STATE_TOPIC', 'MARKERS_TOPIC', 'Metric',
+           'METRICS_TOPIC', 'MOCK_NODE', 'NODE_NAMES', 'PLANTS', 'private_name',
+           'ROBOT_DESCRIPTION_TOPIC', 'ROBOT_STATE_TOPIC', 'SIMULATION_PLANTS', 'START_SERVICE',
+           'START_SERVO_SERVICE', 'STOP_SERVICE', 'SYNCHRONOUS', 'theta_dot_metrics',
+           'THETA_DOT_PREFIX', 'TOOL_TARGET_TOPIC', 'TOOL_TOPIC', 'TOOL_VELOCITY_TOPIC',
+           'TOPIC_TYPES', 'VELOCITY_COMMAND_TOPIC', 'VELOCITY_MODE']

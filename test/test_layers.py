@@ -26,7 +26,8 @@ LAYERS = (
 )
 ROS_MODULES = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'diagnostic_msgs',
                'std_srvs', 'visualization_msgs', 'tf2_msgs', 'rosgraph_msgs',
-               'baxter_core_msgs', 'builtin_interfaces', 'rcl_interfaces')
+               'baxter_core_msgs', 'builtin_interfaces', 'rcl_interfaces',
+               'baxter_constrained_ctrl_msgs', 'action_msgs', 'unique_identifier_msgs')
 
 
 def imported_modules(path: Path) -> set[str]:

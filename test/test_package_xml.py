@@ -5,8 +5,9 @@ rosdep's database cannot be reached from the tests (they never touch the network
 keys are checked against the lists below, copied from ros/rosdistro at commit 8468e88ccd
 (2026-08-22): ROS_JAZZY from ``jazzy/distribution.yaml`` (released packages),
 SYSTEM_KEYS from ``rosdep/python.yaml`` (``python3-...`` apt keys and ``python3-...-pip``
-pip keys). Add a key here only after finding it there. baxter_core_msgs is the one key
-that is not in rosdistro: it is built in the workspace (README, "Install").
+pip keys). Add a key here only after finding it there. baxter_core_msgs and
+baxter_constrained_ctrl_msgs are the keys that are not in rosdistro: they are built in the
+workspace (README, "Install").
 """
 
 import ast
@@ -26,7 +27,7 @@ SYSTEM_KEYS = {
     'python3-numpy', 'python3-pandas', 'python3-pytest', 'python3-rosbags-pip',
     'python3-scipy', 'python3-yaml',
 }
-WORKSPACE_KEYS = {'baxter_core_msgs'}
+WORKSPACE_KEYS = {'baxter_core_msgs', 'baxter_constrained_ctrl_msgs'}
 PYPI_ONLY = {'osqp', 'mcap', 'mcap_ros2', 'viser', 'dask', 'distributed', 'pyarrow'}
 """Imports with no rosdep key (checked absent from rosdep/python.yaml): README names them."""
 IMPORT_KEYS = {
