@@ -13,7 +13,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
 .PHONY: test demo bench clean-venv
 
-$(STAMP): setup.py setup.cfg package.xml tools/build_interfaces.sh $(wildcard interfaces/baxter_core_msgs/msg/*.msg)
+INTERFACE_SOURCES := $(wildcard $(addprefix interfaces/*/,CMakeLists.txt package.xml msg/*.msg srv/*.srv action/*.action))
+
+$(STAMP): setup.py setup.cfg package.xml tools/build_interfaces.sh $(INTERFACE_SOURCES)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test,colcon]'
