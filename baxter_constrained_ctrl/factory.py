@@ -66,7 +66,8 @@ def qp_settings(config: ControllerConfig, live: bool = False) -> QPSettings:
         scaling=config.scaling, max_iter=config.qp_max_iter,
         self_motion_speed=config.self_motion_speed, self_motion_ramp_s=config.self_motion_ramp,
         time_limit_s=config.qp_time_limit * config.dt_s if live else 0.0,
-        error_time_constant_s=config.error_time_constant)
+        error_time_constant_s=config.error_time_constant,
+        goal_tolerance_m=config.goal_tolerance, rest_speed_m_s=config.rest_speed)
 
 
 def constraint_anchor(config: ControllerConfig, system: ConstrainedArm,

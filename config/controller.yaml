@@ -14,6 +14,8 @@ controller_node:
     max_joint_acceleration: 10.0    # |command change| <= this * T per joint; 0 = none
     qp_max_iter: 4000
     error_time_constant: 0.05       # QP: an error beyond delta shrinks exp(-T/this) a period
+    goal_tolerance: 0.0001          # at rest the tool settles within this of the target [m]
+    rest_speed: 0.002               # QP: below this desired speed (17) narrows [m/s]; 0 = off
     qp_time_limit: 0.25             # live node: OSQP time per solve, share of T; 0 = none
     scaling: normalized             # normalized | raw
     wc_damping: 0.01                # mu of w_C^mu (QP objective only) [m]

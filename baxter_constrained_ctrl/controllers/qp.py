@@ -49,8 +49,12 @@ class QPSettings:
     self_motion_ramp_s: float = 0.0    # v_sm ramps in over this long from a start [s]
     time_limit_s: float = 0.0          # of one solve; 0 = none (offline)
     error_time_constant_s: float = 0.0     # (17) as a contraction of the error; 0 = paper
+    goal_tolerance_m: float = 1e-4     # |e| at rest within this (doc/converge_at_rest.md) [m]
+    rest_speed_m_s: float = 0.0        # |p_d'| below which (17) narrows; 0 = never (paper)
 
 
+REST_BAND_SHARE = 0.5 / np.sqrt(3.0)
+"""The band per axis at rest as a share of ``goal_tolerance``: its corner at half of it."""
 MIN_SELF_MOTION_SPEED = 1e-6
 """The bound [rad/s] used while the ramp of ``self_motion_speed`` is at 0 (t = 0)."""
 ANGLE_MARGIN_RAD = 1e-4
@@ -169,7 +173,9 @@ class QPController:
         T, n, k, m, nz = self.dt_s, self.n, self.k, self.m, self.nz
         q = evaluation.q
         N = evaluation.N
-        d = self.trajectory.sample(t + T).position_m - evaluation.tool_position_m
+        p_next, p_dot_next = self.trajectory.sample(t + T)
+        d = p_next - evaluation.tool_position_m
+        delta = self.error_band(p_dot_next)
         g = self.objective_gradient(evaluation)
         lam = self._regularisation(N, g, t)
         theta_dot_p = constraint_correction(evaluation, self.constraint_kp)
@@ -182,7 +188,7 @@ class QPController:
             g = g - lam / T * p
         A_x, feasible = qp_period(
             evaluation.J_p, N, g, q, self._lower_inside,
-            self._upper_inside, self.speed_box, T, d, self.gains.delta_m, self._A_dense,
+            self._upper_inside, self.speed_box, T, d, delta, self._A_dense,
             *self._A_index, self._q, self._l, self._u)
         if theta_dot_p is not None:
             self._l[6:6 + n] -= p
@@ -196,7 +202,7 @@ class QPController:
             # not asked to vanish in one (doc/error_bound.md)
             beta = np.exp(-T / self.settings.error_time_constant_s)
             e = self.trajectory.sample(t).position_m - evaluation.tool_position_m
-            bound = np.maximum(self.gains.delta_m, beta * np.abs(e))
+            bound = np.maximum(delta, beta * np.abs(e))
             self._l[0:3] = d - bound
             self._u[3:6] = d + bound
         box = None
@@ -238,6 +244,27 @@ class QPController:
             theta_dot += p
         # OSQP meets the box to its tolerance; one uniform factor makes it exact.
         return self.limits.limit(theta_dot, q, T, previous=previous)
+
+    def error_band(self, p_dot_d: np.ndarray) -> float:
+        r"""
+        Return the period's band ``delta_eff`` of (17) [m] for the desired velocity [m/s].
+
+        .. math::
+            \delta_{eff} = \delta_r + (\delta - \delta_r) \min(1, \|\dot p_d\| / v_r),
+            \quad \delta_r = \min(\delta, \epsilon_g / (2 \sqrt 3))
+
+        with ``v_r`` the ``rest_speed`` and ``epsilon_g`` the ``goal_tolerance``: the
+        paper's ``delta`` while the desired point moves at ``v_r`` or faster, narrowing
+        linearly to a band whose corner lies at half the goal tolerance as it comes to
+        rest (doc/converge_at_rest.md). ``v_r = 0``: ``delta`` always (the paper's).
+        """
+        delta = self.gains.delta_m
+        v_r = self.settings.rest_speed_m_s
+        if v_r <= 0.0:
+            return delta
+        rest = min(delta, REST_BAND_SHARE * self.settings.goal_tolerance_m)
+        moving = min(1.0, float(np.linalg.norm(p_dot_d)) / v_r)
+        return rest + (delta - rest) * moving
 
     def _regularisation(self, N: np.ndarray, g: np.ndarray, t: float) -> float:
         r"""

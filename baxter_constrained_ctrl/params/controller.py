@@ -53,6 +53,12 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        'beyond delta must shrink by exp(-T / this) a period instead of vanishing in one, so '
        "a misprediction (latency, servo lag) is not corrected deadbeat [s]; 0 = the paper's "
        'one-period bound', lo=0.0, hi=10.0),
+    _S('goal_tolerance', 1e-4, 'distance of the tool from a desired point at rest within '
+       'which it settles (the end of a path, a hold, a reached target) [m]', lo=0.0, hi=0.1,
+       positive=True),
+    _S('rest_speed', 0.002, 'QP: below this desired tool speed the error bound (17) narrows '
+       'linearly from delta to goal_tolerance / (2 sqrt 3) per axis, reached at rest '
+       "[m/s]; 0 = never, the paper's band (doc/converge_at_rest.md)", lo=0.0, hi=1.0),
     _S('qp_time_limit', 0.25, 'OSQP run-time limit of one solve in the live node, as a '
        'share of the period T (at most two solves a period); 0 = none. Offline runs have '
        'none: they stay reproducible', lo=0.0, hi=1.0),
