@@ -177,3 +177,24 @@ def test_the_live_loop_builds_a_time_limited_qp_and_offline_runs_do_not():
     config = load_config(None, {'controller': 'qp', 'rate_hz': 500.0})
     assert ControlLoop(config, live=True)._controller.time_limit_s == pytest.approx(0.25 * 0.002)
     assert ControlLoop(config)._controller.time_limit_s == 0.0
+
+
+def test_the_error_band_narrows_linearly_to_half_the_goal_tolerance_at_rest():
+    # doc/converge_at_rest.md: delta_eff = delta_r + (delta - delta_r) min(1, |p_d'| / v_r)
+    config = load_config(config_path('controller'), {'delta': 1e-3, 'goal_tolerance': 1e-4,
+                                                     'rest_speed': 0.002})
+    _, controller = started(config)
+    rest = 1e-4 / (2.0 * np.sqrt(3.0))
+    assert controller.error_band(np.zeros(3)) == pytest.approx(rest, rel=1e-12)
+    assert np.sqrt(3.0) * controller.error_band(np.zeros(3)) == pytest.approx(0.5e-4)
+    half = np.array([0.0, 0.6e-3, 0.8e-3])                 # |p_d'| = 1 mm/s = v_r / 2
+    assert controller.error_band(half) == pytest.approx(rest + (1e-3 - rest) / 2, rel=1e-12)
+    assert controller.error_band(np.array([0.002, 0.0, 0.0])) == 1e-3
+    assert controller.error_band(np.array([0.0, 0.0, -0.5])) == 1e-3
+    # a delta already inside the rest band is never widened
+    _, narrow = started(config.with_values(delta=1e-5))
+    assert narrow.error_band(np.zeros(3)) == 1e-5
+    # rest_speed 0 (paper.yaml): the paper's delta at every speed
+    _, paper = started(PAPER)
+    assert PAPER.rest_speed == 0.0
+    assert paper.error_band(np.zeros(3)) == PAPER.delta
