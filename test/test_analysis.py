@@ -319,6 +319,10 @@ def test_a_bag_of_the_current_format_is_read_as_recorded_an_old_one_as_it_ran(
     assert run_config(old).max_joint_acceleration == 0.0       # it ran without the limit
     (old / 'bag_info.yaml').write_text('format_version: 2\n')
     assert run_config(old).max_joint_acceleration == 10.0      # a missing key: the default
+    assert run_config(simulated_bag).rest_speed == 0.002
+    (old / 'parameters.yaml').write_text('\n'.join(
+        line for line in text.splitlines() if 'rest_speed' not in line) + '\n')
+    assert run_config(old).rest_speed == 0.0       # added after format 2: it ran without it
     (old / 'bag_info.yaml').write_text('format_version: two\n')
     with pytest.raises(BagError, match='expected format_version: <a whole number>'):
         run_config(old)

@@ -403,17 +403,20 @@ def run_config(path: str | Path, config_file: str | None = None) -> ControllerCo
         raise BagError(f'{path} has no parameters.yaml (the settings of the run); give them '
                        'with --config FILE')
     config = load_config(recorded)
-    if bag_format_version(path) >= 2:          # every parameter recorded
-        return config
-    # a bag of the first format lacks the parameters added since: its run ran without them
     keys = read_node_parameters(recorded, CONTROLLER_NODE)
-    return config.with_values(**{k: v for k, v in FORMAT_1_DEFAULTS.items() if k not in keys})
+    # a bag lacks the parameters added after it was recorded: its run ran without them
+    absent = dict(ADDED_SINCE_FORMAT_2)
+    if bag_format_version(path) < 2:           # format 2 and later record every parameter
+        absent.update(FORMAT_1_DEFAULTS)
+    return config.with_values(**{k: v for k, v in absent.items() if k not in keys})
 
 
 FORMAT_1_DEFAULTS = {'constraint_anchor': 'body', 'self_motion_speed': 0.0,
                      'self_motion_ramp': 0.0, 'command_latency': 0.0,
                      'max_joint_acceleration': 0.0, 'error_time_constant': 0.0}
 """How a run of a format-1 bag whose parameters.yaml lacks these keys ran."""
+ADDED_SINCE_FORMAT_2 = {'rest_speed': 0.0}
+"""How a run of any bag whose parameters.yaml lacks these keys ran (added after format 2)."""
 
 
 def read_records(path: str | Path) -> tuple[list, str | None]:
