@@ -14,7 +14,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / 'baxter_constrained_ctrl'
 LAYERS = (
     {'errors', 'interface', 'stats', 'resources'},     # names and plain helpers
-    {'model', 'trajectory', 'report'},                  # kinematics, paths, run reports
+    {'model', 'trajectory', 'report', 'task'},          # kinematics, paths, run reports, tasks
     {'params'},                                         # the parameter schema
     {'controllers'},                                    # closed form, QP, SQP
     {'factory', 'precompile'},                          # config -> core objects, kernels

@@ -69,7 +69,7 @@ class Client:
 
 @pytest.fixture
 def tracked(ros):
-    """A controller started on the probe's arm, idle until a task comes, and a client."""
+    """Return a controller on the probe's arm, idle until a task comes, and a client."""
     make, probe, *_ = ros
     node = make(autostart=False, controller='closed_form')
     probe.spin_until(lambda: node.loop.gate.latest is not None, 10.0, 'a joint state',

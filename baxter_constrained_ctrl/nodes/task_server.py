@@ -73,13 +73,13 @@ class TaskServer:
         """Return the task's key/values for ``/diagnostics``: source, goal, last refusal."""
         tasks = self.loop.tasks
         return {'task': str(tasks.source or ''),
-                'goal': '' if tasks.goal is None else tasks.goal.goal_id.hex(),
+                'goal': '' if tasks.goal is None else tasks.goal.goal_id,
                 'goal_refused': self.refused}
 
     def __init__(self, node) -> None:
         self.node = node
         self.loop = node.loop
-        self._pending: dict[bytes, tuple[object, Future]] = {}
+        self._pending: dict[str, tuple[object, Future]] = {}   # by goal id (hex)
         self.refused = ''                  # the last rejected goal's reason (diagnostics)
         self._warned: set[str] = set()
         self._last_output = None
@@ -101,7 +101,7 @@ class TaskServer:
         return GoalResponse.REJECT
 
     async def _execute(self, goal_handle):
-        goal_id = bytes(goal_handle.goal_id.uuid)
+        goal_id = bytes(goal_handle.goal_id.uuid).hex()
         done = Future(executor=self.node.executor)
         self._pending[goal_id] = (goal_handle, done)
         refused = self.loop.follow(goal_id, goal_from_msg(goal_handle.request),
@@ -110,15 +110,15 @@ class TaskServer:
             self._deliver(refused)
         else:
             self.node.get_logger().info(
-                f'FollowToolPath goal {goal_id.hex()[:8]} started: '
+                f'FollowToolPath goal {goal_id[:8]} started: '
                 f'{len(goal_handle.request.points)} points')
         self.log_switches()
         return await done
 
     def _on_cancel(self, goal_handle) -> CancelResponse:
-        goal_id = bytes(goal_handle.goal_id.uuid)
+        goal_id = bytes(goal_handle.goal_id.uuid).hex()
         if self.loop.cancel(goal_id, time.monotonic()):
-            self.node.get_logger().info(f'FollowToolPath goal {goal_id.hex()[:8]} canceled: '
+            self.node.get_logger().info(f'FollowToolPath goal {goal_id[:8]} canceled: '
                                         'coming to rest')
             return CancelResponse.ACCEPT
         return CancelResponse.REJECT
@@ -142,10 +142,12 @@ class TaskServer:
             goal_handle.succeed()
         else:
             goal_handle.abort()
-        level = self.node.get_logger().info if result.code is GoalCode.SUCCESSFUL else \
-            self.node.get_logger().warning
-        level(f'FollowToolPath goal {result.goal_id.hex()[:8]} ended: {result.code.name} '
-              f'({result.message})')
+        said = (f'FollowToolPath goal {result.goal_id[:8]} ended: {result.code.name} '
+                f'({result.message})')
+        if result.code is GoalCode.SUCCESSFUL:
+            self.node.get_logger().info(said)
+        else:
+            self.node.get_logger().warning(said)
         done.set_result(result_msg(result))
 
     def log_switches(self) -> None:

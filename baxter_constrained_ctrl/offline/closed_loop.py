@@ -159,8 +159,8 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         raise InvalidParameter(f'the controller never tracked against the {plant} plant '
                                f'(last mode {loop.mode}{why}); check the configuration')
     summary = metrics.summary()
-    lost = '' if loop.mode == DONE or script is not None else (first_halt or f'the run did not reach its end '
-                                         f'(mode {loop.mode})')
+    ended = loop.mode == DONE or script is not None
+    lost = '' if ended else (first_halt or f'the run did not reach its end (mode {loop.mode})')
     return RunReport(
         controller=loop.controller_name, alpha=config.alpha, scaling=config.scaling,
         constrained_jacobian=config.constrained_jacobian, dt_s=T, steps=metrics.samples,

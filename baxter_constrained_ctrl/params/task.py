@@ -16,12 +16,10 @@ TASK_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('stop_time', 0.5, 'a canceled or aborted goal, ~/stop of servoing or a preemption '
        'by ~/start brings the desired point to rest along its path within this long [s]',
        lo=0.0, hi=10.0, positive=True, dynamic=True),
-    _S('goal_tolerance', 1e-4, 'TEMP', lo=0.0, hi=1.0, positive=True, dynamic=True),
-    _S('constraint_tolerance', 1e-3, 'TEMP', lo=0.0, hi=1.0, positive=True, dynamic=True),
     _S('goal_time_tolerance', 1.0, "a goal's default time after its path's end to come "
        'within its goal tolerance, else GOAL_TOLERANCE_VIOLATED [s]', lo=0.0, hi=60.0,
        positive=True, dynamic=True),
-    _S('feedback_rate_hz', 10.0, "FollowToolPath feedback rate, published between periods "
+    _S('feedback_rate_hz', 10.0, 'FollowToolPath feedback rate, published between periods '
        '[Hz]', lo=0.0, hi=100.0, positive=True),
     _S('servo_max_speed', 0.05, 'streamed inputs: the desired point never moves faster '
        'than this (2-norm) [m/s]', lo=0.0, hi=1.0, positive=True, dynamic=True),

@@ -66,17 +66,18 @@ class Tasks:
         self.switches: list[str] = []  # what replaced what, for the log (taken by the node)
         self._last_t: float | None = None
         self._last_input_s = -math.inf
-        self._servo_moving = False
+        self._servo_moving = False     # a target stream that the time-out would stop
+        self._interval: float | None = None    # the velocity stream's interval [s]
 
     # --- beginnings ------------------------------------------------------------------
     def begin_run(self, path: TaskPath, source: Source) -> None:
-        """A run began on ``path`` (tracking from idle)."""
+        """Follow ``path`` from the start of a run (tracking from idle), as ``source``."""
         self.path, self.source, self._last_t = path, source, None
         self._servo_moving = False
 
     def follow(self, goal_id, goal: ToolPathGoal, t: float, config) -> None:
         """Begin ``goal`` at task time ``t`` from the desired point there (checked before)."""
-        self._replace(f'goal {goal_id}')
+        self._replace(f'goal {str(goal_id)[:8]}')
         piece = self.path.switch(t, lambda state, _: goal.tool_path(state))
         self.goal = ActiveGoal(
             goal_id, t, t + piece.duration_s,
@@ -94,9 +95,20 @@ class Tasks:
         limits = servo_limits(config)
         if target_m is not None:
             self.path.switch(t, lambda s, a: servo_to_position(s, a, target_m, limits))
-        else:
-            self.path.switch(t, lambda s, a: servo_to_velocity(s, a, velocity_m_s, limits))
-        self._last_input_s, self._servo_moving = now_s, True
+            self._last_input_s, self._servo_moving = now_s, True
+            return
+        # a velocity holds until the next is due (three of the stream's intervals, at most
+        # servo_timeout), then comes to rest unless renewed: the tool moves by what the
+        # stream asked for, not by a time-out's worth more
+        interval = now_s - self._last_input_s
+        if self._servo_moving or interval > config.servo_timeout:
+            interval = config.servo_timeout / 3.0
+        self._interval = interval if self._interval is None else \
+            0.8 * self._interval + 0.2 * interval
+        window = min(config.servo_timeout, 3.0 * self._interval)
+        self.path.switch(t, lambda s, a: servo_to_velocity(s, a, velocity_m_s, limits))
+        self.path.switch(t + window, lambda s, a: servo_to_velocity(s, a, np.zeros(3), limits))
+        self._last_input_s, self._servo_moving = now_s, False
 
     def start_servo(self, t: float, config) -> None:
         """Servo from task time ``t``: the desired point comes to rest and waits for input."""
@@ -130,7 +142,7 @@ class Tasks:
         return True
 
     def halted(self, why: str) -> None:
-        """The run stopped (a halt, ~/stop, the robot): the goal ends STOPPED, servo ends."""
+        """End the tasks of a run that stopped (a halt, ~/stop, the robot): a goal as STOPPED."""
         self._finish(GoalCode.STOPPED, why)
         self.source = None
         self._servo_moving = False
@@ -181,7 +193,7 @@ class Tasks:
         goal = self.goal
         if goal is not None:
             self._finish(GoalCode.ABORTED, f'preempted by {by}')
-            self.switches.append(f'goal {goal.goal_id} preempted by {by}')
+            self.switches.append(f'goal {str(goal.goal_id)[:8]} preempted by {by}')
         elif self.source in (Source.PATH, Source.SERVO):
             self.switches.append(f'{self.source} replaced by {by}')
 

@@ -7,7 +7,7 @@ the one before had at the switch, so that a switch never jumps.
 """
 
 from .goal import check_goal, GoalCode, GoalResult, GoalStatistics, ToolPathGoal
-from .servo import ServoLimits, servo_to_position, servo_to_velocity
+from .servo import servo_to_position, servo_to_velocity, ServoLimits
 from .task_path import StopAlong, TaskPath
 from .tool_path import ToolPath
 

@@ -83,8 +83,8 @@ def check_goal(goal: ToolPathGoal, start: Sample, max_tool_speed_m_s: float) -> 
     if n > MAX_POINTS:
         return f'the goal has {n} points; at most {MAX_POINTS}'
     if goal.frame not in ('', BASE_FRAME):
-        return (f"unknown frame {goal.frame!r}: points are given in the base frame "
-                f"'{BASE_FRAME}' (or '')")
+        return (f'unknown frame {goal.frame!r}: points are given in the base frame '
+                f'{BASE_FRAME!r} (or an empty frame_id)')
     if positions.shape != (n, 3) or velocities.shape != (n, 3):
         return f'{n} times but positions {positions.shape} and velocities {velocities.shape}'
     if not np.all(np.isfinite(times)) or not np.all(np.isfinite(positions)):
