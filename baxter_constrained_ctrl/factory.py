@@ -9,7 +9,7 @@ from .controllers.closed_form import ClosedFormController
 from .controllers.limits import JointLimits
 from .controllers.qp import QPController, QPSettings
 from .errors import InvalidParameter, shown, SingularConfiguration
-from .model.chain_constraint import ChainConstraint, ConstraintAnchor
+from .model.chain_constraint import ChainConstraint, ConstraintAnchor, plane_rows
 from .model.constrained_jacobian import ConstrainedArm, Evaluation
 from .model.kinematics import ArmModel, PointFrame
 from .params import ControllerConfig, read_waypoints
@@ -69,10 +69,45 @@ def qp_settings(config: ControllerConfig, live: bool = False) -> QPSettings:
         error_time_constant_s=config.error_time_constant)
 
 
+def constraint_plane(config: ControllerConfig, system: ConstrainedArm,
+                     start: Evaluation) -> ConstraintAnchor:
+    """
+    Return the run's plane (line, point) in the base frame, in both anchor modes.
+
+    ``constraint_plane_point`` and ``constraint_plane_normals`` if given, else the plane
+    through ``C`` at the start pose ``start`` (section 9).
+    """
+    if not config.constraint_plane_point:
+        return system.anchor_at(start)
+    H = system.constraint.H
+    return ConstraintAnchor.placed(
+        H, config.constraint_plane_point,
+        plane_rows(config.constraint_plane_normals, H.shape[0], 'constraint_plane_normals'))
+
+
 def constraint_anchor(config: ControllerConfig, system: ConstrainedArm,
                       start: Evaluation) -> ConstraintAnchor | None:
-    """Return the world anchor at the start pose (``constraint_anchor: world``), else None."""
-    return system.anchor_at(start) if config.constraint_anchor == 'world' else None
+    """Return the plane the controller holds ``C`` to (`constraint_plane`; None in body mode)."""
+    if config.constraint_anchor != 'world':
+        return None
+    return constraint_plane(config, system, start)
+
+
+def off_plane_refusal(config: ControllerConfig, plane: ConstraintAnchor,
+                      start: Evaluation) -> str:
+    """
+    Return why a run may not start at ``start`` on ``plane``, or '' if it may.
+
+    A given plane (``constraint_plane_point``) must pass within ``constraint_tolerance``
+    of ``C``; the plane through ``C`` always does.
+    """
+    if not config.constraint_plane_point:
+        return ''
+    distance_m = plane.distance_m(start.constraint_position_m)
+    if distance_m <= config.constraint_tolerance:
+        return ''
+    return (f'C is {distance_m * 1e3:.1f} mm from constraint_plane (constraint_tolerance '
+            f'{config.constraint_tolerance * 1e3:g} mm)')
 
 
 def build_trajectory(config: ControllerConfig, p0: np.ndarray) -> Trajectory:
@@ -92,6 +127,15 @@ def build_trajectory(config: ControllerConfig, p0: np.ndarray) -> Trajectory:
         raise InvalidParameter('trajectory is waypoints but waypoints_file is empty')
     table = read_waypoints(config.waypoints_file)
     return Waypoints(p0, table.times_s, table.offsets_m, config.waypoints_interpolation)
+
+
+def run_duration_s(config: ControllerConfig) -> float:
+    """
+    Return how long a run of ``config`` tracks its trajectory [s], live and offline alike.
+
+    ``duration`` for figure8 and hold; a waypoints file's last time (the file is read).
+    """
+    return build_trajectory(config, np.zeros(3)).duration_s
 
 
 def warm_up(config: ControllerConfig, system: ConstrainedArm) -> None:

@@ -20,7 +20,7 @@ import numpy as np
 
 from .bagio import bag_format_version, check_bag_directory, read_bag, read_until_damaged
 from ..errors import BagError, BaxterCtrlError, SingularConfiguration
-from ..factory import build_constrained_arm
+from ..factory import build_constrained_arm, constraint_plane
 from ..interface import (COMMAND_MESSAGES, CONTROLLER_NODE, DESIRED_TOPIC, JOINT_STATE_TOPIC,
                          Metric, METRICS_TOPIC, private_name, TOOL_TOPIC, VELOCITY_COMMAND_TOPIC,
                          VELOCITY_MODE)
@@ -213,9 +213,10 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
     stamps = sorted(s for s in states if t_start <= s <= t_end)
     times = (np.array(stamps) - origin) * 1e-9
     evaluations: dict[int, object] = {}
-    # the plane (line, point) of the start pose: the first state the node tracked from,
-    # and for each later run (a ~/start after lost joint states) the state it started
-    # from; the run's constraint_anchor decides whether the controller held it (section 9)
+    # the run's plane (line, point), given or of the start pose: the first state the node
+    # tracked from, and for each later run (a ~/start after lost joint states) the state
+    # it started from; the run's constraint_anchor decides whether the controller held it
+    # (section 9)
     runs = run_starts(data)
     later = [s for _, s in runs[1:] if s > stamps[0]] if stamps else []
     run_of = {stamp: max((s for s in later if s <= stamp), default=stamps[0])
@@ -228,7 +229,8 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
         if key not in starts:
             for at in ((stamp,) if key == stamps[0] else (key, stamp)):
                 try:
-                    starts[key] = system.anchor_at(system.evaluate(states[at][0], gradients=False))
+                    starts[key] = constraint_plane(
+                        config, system, system.evaluate(states[at][0], gradients=False))
                     break
                 except SingularConfiguration:
                     pass

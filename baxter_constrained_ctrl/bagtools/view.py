@@ -31,7 +31,7 @@ import pinocchio as pin
 from .analysis import collect, read_records, run_config
 from .bagio import check_bag_directory
 from ..errors import BagError
-from ..factory import build_constrained_arm
+from ..factory import build_constrained_arm, constraint_plane
 from ..model.constrained_jacobian import CONSTRAINT_POINT, TOOL
 from ..model.urdf_tree import rpy_matrix, urdf_visuals, UrdfVisual
 from ..runtime.scene import (CONSTRAINT_COLOR, constraint_shape, ConstraintShape,
@@ -77,7 +77,8 @@ def load_run_scene(bag: str | Path, config_file: str | None = None,
         stamps = stamps[(stamps >= first) & (stamps <= last)]
     system = build_constrained_arm(config)
     arm = system.arm
-    anchor = system.anchor_at(system.evaluate(data.states[int(stamps[0])][0], False))
+    anchor = constraint_plane(config, system,
+                              system.evaluate(data.states[int(stamps[0])][0], False))
     visuals = tuple(urdf_visuals())
     links = tuple(dict.fromkeys(v.link for v in visuals))
     chosen = stamps[np.unique(np.linspace(0, stamps.size - 1, min(max_frames, stamps.size))

@@ -19,6 +19,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.utilities import remove_ros_args
 
 from ..errors import InvalidParameter
@@ -68,8 +69,13 @@ def declare_all(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
     values = {}
     schema = {spec.name: spec for spec in specs}
     for spec in specs:
-        parameter = node.declare_parameter(spec.name, spec.default, descriptor(spec))
-        value = parameter.value
+        # rclpy types an empty list as a byte array: declare such a list a double array
+        # without a default (unset reads as the empty default)
+        empty = spec.default == []
+        parameter = node.declare_parameter(
+            spec.name, Parameter.Type.DOUBLE_ARRAY if empty else spec.default,
+            descriptor(spec))
+        value = spec.default if empty and parameter.value is None else parameter.value
         value = list(value) if isinstance(value, (list, tuple)) or (
             hasattr(value, 'tolist')) else value
         # the schema's own rules (choices, lengths, > 0): ROS checks ranges only

@@ -108,7 +108,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
     events = _Events(arm_plant, timing, rng)
     T = config.dt_s
     metrics = PlantMetrics(T, config.qp_speed_limit)
-    planned = int(math.ceil(config.duration / T))
+    planned = int(math.ceil(loop.duration_s / T))          # the trajectory's, as live
     limit_periods = planned + int(math.ceil(1.0 / T)) + 10   # start-up margin
     step_times, records = [], []
     joint_violations = speed_violations = 0

@@ -20,7 +20,7 @@ from .plant_metrics import PlantMetrics
 from ..controllers.base import Status
 from ..errors import InvalidParameter, SingularConfiguration
 from ..factory import (build_constrained_arm, build_controller, build_trajectory,
-                       constraint_anchor)
+                       constraint_plane, off_plane_refusal, run_duration_s)
 from ..model.constrained_jacobian import ConstrainedArm
 from ..params import ControllerConfig
 from ..report import LIMIT_TOL, RunReport, step_time_summary, StepRecord
@@ -30,12 +30,21 @@ from ..runtime.prediction import CommandHistory
 __all__ = ['control_steps', 'RunReport', 'simulate', 'StepRecord']
 
 
-def control_steps(config: ControllerConfig) -> int:
-    """Return the number of control periods of a run, round(duration / T); at least one."""
-    steps = int(round(config.duration / config.dt_s))
+def control_steps(config: ControllerConfig, duration_s: float | None = None) -> int:
+    """
+    Return the number of control periods of a run, round(duration / T); at least one.
+
+    ``duration_s`` [s] is the trajectory's (`run_duration_s`, read from ``config`` if
+    not given): the ``duration`` parameter, or a waypoints file's last time.
+    """
+    if duration_s is None:
+        duration_s = run_duration_s(config)
+    steps = int(round(duration_s / config.dt_s))
     if steps < 1:
+        what = ('the waypoints file lasts' if config.trajectory == 'waypoints'
+                else 'duration =')
         raise InvalidParameter(
-            f'duration = {config.duration:g} s is shorter than one control period '
+            f'{what} {duration_s:g} s is shorter than one control period '
             f'(T = 1 / rate_hz = {config.dt_s:g} s): nothing to simulate; give a duration '
             f'of at least {config.dt_s:g} s')
     return steps
@@ -55,16 +64,20 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
     controller = build_controller(config, system, controller_name)
     arm = system.arm
     T = config.dt_s
-    steps = control_steps(config)
     q = arm.check_within_limits(config.initial_joint_positions, 'initial_joint_positions').copy()
     start = system.evaluate(q)
     trajectory = build_trajectory(config, start.tool_position_m)
-    anchor = constraint_anchor(config, system, start)
+    steps = control_steps(config, trajectory.duration_s)    # the live loop's DONE
+    plane = constraint_plane(config, system, start)
+    refusal = off_plane_refusal(config, plane, start)
+    if refusal:
+        raise InvalidParameter(f'cannot start from initial_joint_positions: {refusal}')
+    anchor = plane if config.constraint_anchor == 'world' else None
     controller.start(start if anchor is None else system.evaluate(q, True, anchor), trajectory)
     # the arm moves by exactly the command, in step: nothing to predict (lag 0)
     history = CommandHistory.for_config(config)
     plant = PlantMetrics(T, config.qp_speed_limit)
-    plant.anchor(system.anchor_at(start))
+    plant.anchor(plane)
     max_cv = 0.0
     joint_violations = speed_violations = singular = scaled = 0
     step_times = np.empty(steps)

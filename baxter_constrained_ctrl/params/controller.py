@@ -13,10 +13,11 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 from .schema import ParameterSpec, validate
-from ..errors import InvalidParameter
+from ..errors import InvalidConstraint, InvalidParameter
 from ..interface import (BAXTER_COMMAND_TOPIC, COMMAND_TIMEOUT_TOPIC, command_topic_for,
                          COMMAND_TYPES, JOINT_STATE_RATE_TOPIC, JOINT_STATE_TOPIC,
                          ROBOT_STATE_TOPIC, VELOCITY_COMMAND_TOPIC)
+from ..model.chain_constraint import plane_rows
 from ..model.kinematics import ARM_JOINTS
 
 EXECUTORS = ('events', 'single_threaded')
@@ -89,6 +90,17 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        'frame C; world: the plane (line, point) of the start pose held in the base frame, '
        'with position feedback (FORMULATION section 9); changes only between runs',
        choices=('world', 'body'), dynamic=True),
+    _S('constraint_plane_point', [], 'a point of the plane (line, point) of the constraint, '
+       'in the base frame right_arm_mount [m]; with constraint_plane_normals, the run starts '
+       'only with C on it (within constraint_tolerance), reports its distance from it, and '
+       'with constraint_anchor world holds C to it. [] (both empty) = the plane through C '
+       'at the start of the run', lo=-10.0, hi=10.0),
+    _S('constraint_plane_normals', [], 'the constraint rows H_B of that plane in the base '
+       'frame, 3m numbers as constraint_normals (m = 1 plane: its normal; 2 line; 3 point), '
+       'each scaled to unit length, orthogonal; [] = H R_C^T at the start of the run'),
+    _S('constraint_tolerance', 1e-3, 'a run starts only with C within this distance of '
+       'the plane given by constraint_plane_point and constraint_plane_normals [m]',
+       lo=0.0, hi=1.0, positive=True),
     _S('constraint_kp', 10.0, 'world anchor: gain k_c of b = -k_c g [1/s]; k_c T < 1',
        lo=0.0, hi=1000.0),
     _S('self_motion_speed', 0.5, 'QP: bound v_sm on the self-motion the objective asks '
@@ -180,6 +192,7 @@ class ControllerConfig:
             raise InvalidParameter(
                 'constraint_kp T must be < 1 (section 9), got constraint_kp '
                 f"{merged['constraint_kp']:g} 1/s at rate_hz {merged['rate_hz']:g}")
+        _check_constraint_plane(merged)
         # read-only: a value changes only through with_values, which validates it
         object.__setattr__(self, 'values', MappingProxyType(merged))
 
@@ -210,6 +223,27 @@ class ControllerConfig:
         """Return a plain dict copy of the values (lists copied)."""
         return {k: (list(v) if isinstance(v, (list, tuple)) else v)
                 for k, v in self.values.items()}
+
+
+def _check_constraint_plane(values: Mapping[str, Any]) -> None:
+    """Refuse a constraint plane of the wrong shape, or rows that are not orthonormalisable."""
+    point, normals = values['constraint_plane_point'], values['constraint_plane_normals']
+    if not point and not normals:
+        return
+    if not point or not normals:
+        given, empty = (('constraint_plane_point', 'constraint_plane_normals') if point
+                        else ('constraint_plane_normals', 'constraint_plane_point'))
+        raise InvalidParameter(f'{given} is given but {empty} is empty: give both (the plane '
+                               'in the base frame) or neither (the plane through C at the '
+                               'start)')
+    if len(point) != 3:
+        raise InvalidParameter(
+            f'constraint_plane_point must have 3 entries (x, y, z [m]), got {len(point)}')
+    m = len(values['constraint_normals']) // 3
+    try:
+        plane_rows(normals, m, 'constraint_plane_normals')
+    except InvalidConstraint as exc:
+        raise InvalidParameter(str(exc)) from None
 
 
 __all__ = ['CONTROLLER_PARAMETERS', 'ControllerConfig', 'EXECUTORS', 'PAPER_THETA0', 'SPECS']

@@ -201,7 +201,7 @@ def validate(name: str, value: Any, specs: Mapping[str, ParameterSpec]) -> Any:
         if spec.length is not None and len(value) != spec.length:
             raise InvalidParameter(
                 f'{name} must have {spec.length} entries, got {len(value)}')
-        if all(isinstance(x, str) for x in default):
+        if default and all(isinstance(x, str) for x in default):
             if not all(isinstance(x, str) for x in value):
                 raise InvalidParameter(f'{name} must be a list of strings, got {shown(value)}')
             return list(value)

@@ -26,7 +26,7 @@ from .supervisor import Supervisor
 from ..controllers.base import Controller, singular_halt, Status
 from ..errors import BaxterCtrlError, SingularConfiguration
 from ..factory import (build_constrained_arm, build_controller, build_trajectory,
-                       constraint_anchor, gains_of, warm_up)
+                       constraint_plane, gains_of, off_plane_refusal, warm_up)
 from ..model.chain_constraint import ConstraintAnchor
 from ..params import ControllerConfig
 from ..trajectory import Trajectory
@@ -57,7 +57,7 @@ class Run:
     start_stamp_ns: int
     trajectory: Trajectory
     anchor: ConstraintAnchor | None    # what the controller holds (None: body mode)
-    start_anchor: ConstraintAnchor     # the start pose's plane, in both modes
+    start_anchor: ConstraintAnchor     # the run's plane (`constraint_plane`), in both modes
 
 
 class ControlLoop:
@@ -116,11 +116,15 @@ class ControlLoop:
         halt = singular_halt(evaluation, self.config.singular_sigma_min)
         if halt is not None:               # the controller could only halt from here
             return f'cannot start: {halt.detail}'
+        # the plane (line, point) of the run: given, or through C here; held in B with
+        # constraint_anchor world
+        plane = constraint_plane(self.config, self.system, evaluation)
+        refusal = off_plane_refusal(self.config, plane, evaluation)
+        if refusal:
+            return f'cannot start: {refusal}'
         trajectory = self._path.moved_to(evaluation.tool_position_m)
-        # the plane (line, point) the run starts on; held in B with constraint_anchor world
         self._run = Run(now_s, latest.q, latest.stamp_ns, trajectory,
-                        constraint_anchor(self.config, self.system, evaluation),
-                        self.system.anchor_at(evaluation))
+                        plane if self.config.constraint_anchor == 'world' else None, plane)
         self._controller.start(evaluation, trajectory)
         self.supervisor.started()          # the history stays: a command may still act
         return ''
@@ -206,8 +210,13 @@ class ControlLoop:
 
     @property
     def start_anchor(self) -> ConstraintAnchor | None:
-        """Return the start pose's plane (line, point), in both modes (None before)."""
+        """Return the run's plane (line, point), in both modes (None before)."""
         return None if self._run is None else self._run.start_anchor
+
+    @property
+    def duration_s(self) -> float:
+        """Return how long a run tracks its path [s]: the trajectory's ``duration_s``."""
+        return self._path.duration_s
 
     @property
     def start_time_s(self) -> float:
