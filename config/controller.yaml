@@ -35,6 +35,10 @@ controller_node:
     constraint_k: 4
     constraint_normals: [0.0, 1.0, 0.0]
     constraint_anchor: world        # world: the start plane held in the base frame | body
+    # constraint_plane_point: [x, y, z] and constraint_plane_normals: [3m numbers] place the
+    # plane in the base frame (C must start on it within constraint_tolerance); unset (the
+    # default): the plane through C at the start
+    constraint_tolerance: 0.001     # [m]
     constraint_kp: 10.0             # world anchor feedback gain [1/s] (k_c T < 1)
     self_motion_speed: 0.5          # QP self-motion bound [rad/s]; 0 = unbounded (paper)
     self_motion_ramp: 2.0           # ... ramped in over this long from the start [s]

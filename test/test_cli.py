@@ -445,3 +445,32 @@ def test_help_into_a_closed_pipe_ends_quietly():
         err = helped.stderr.read().decode()
         assert helped.wait(timeout=60) in (0, 141), err       # argparse's own write, or ours
         assert 'Traceback' not in err and 'BrokenPipeError' not in err
+
+
+# --- the constraint plane in the base frame: inspect prints it, simulate refuses a miss ---
+
+def test_inspect_prints_c_and_the_plane_normals_in_the_base_frame(capsys):
+    report = inspect_json(capsys)
+    assert report['constraint_plane_point_m'] == pytest.approx(report['constraint_position_m'])
+    assert report['constraint_plane_normals'][0] == pytest.approx(
+        report['constraint_normals_base'][0])
+    assert report['start_refusal'] == ''
+    plane = ['--set', 'constraint_plane_point=[0.5, 0.0, 0.0]',
+             '--set', 'constraint_plane_normals=[0.0, 0.0, 2.0]']
+    assert cli.main(['inspect', '--q', Q, *plane]) == 0
+    out = capsys.readouterr().out
+    c_mm = ', '.join(f'{x * 1e3:.1f}' for x in report['constraint_position_m'])
+    assert f'C position [mm]         [{c_mm}]  (base frame)' in out
+    assert 'constraint plane (given):' in out
+    assert 'normals H_B           [+0.0000, +0.0000, +1.0000]  (base frame)' in out
+    assert (f"C is {report['constraint_position_m'][2] * 1e3:.1f} mm from constraint_plane "
+            '(constraint_tolerance 1 mm)') in out
+
+
+def test_simulate_refuses_a_plane_that_misses_c(capsys):
+    start = inspect_json(capsys)
+    normal = start['constraint_normals_base'][0]
+    point = [x + 0.0123 * n for x, n in zip(start['constraint_position_m'], normal)]
+    cli_refuses(capsys, ['simulate', '--set', f'constraint_plane_point={point}', '--set',
+                         f'constraint_plane_normals={normal}'],
+                'C is 12.3 mm from constraint_plane (constraint_tolerance 1 mm)')

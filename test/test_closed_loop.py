@@ -109,3 +109,56 @@ def test_bad_plant_timing_is_refused():
         PlantTiming(latency_s=-1.0)
     with pytest.raises(InvalidParameter, match='plant must be one of kinematic, dynamic'):
         simulate_plant(load_config(), 'qp', 'hydraulic')
+
+
+# --- a constraint plane given in the base frame (constraint_plane_point / _normals) -------
+
+def plane_at_theta0(config, offset_m=0.0):
+    """Return the parameters of the plane through C at theta(0), moved ``offset_m`` along it."""
+    start = build_constrained_arm(config).evaluate(config.initial_joint_positions, False)
+    normals = np.array(start.constraint_normals_base)
+    point = np.array(start.constraint_position_m) + offset_m * normals[0]
+    return {'constraint_plane_point': point.tolist(),
+            'constraint_plane_normals': (3.0 * normals).ravel().tolist()}   # any length
+
+
+@pytest.mark.parametrize('plant', ['synchronous', 'kinematic'])
+def test_a_plane_given_through_c_at_the_start_runs_as_the_default(plant):
+    config = load_config(config_path('controller.yaml'), {'duration': 1.0})
+    given = config.with_values(**plane_at_theta0(config))
+    run = (lambda c: simulate(c, 'qp', keep_records=True)) if plant == 'synchronous' else (
+        lambda c: simulate_plant(c, 'qp', 'kinematic', keep_records=True))
+    default, placed = run(config), run(given)
+    assert len(placed.records) == len(default.records) > 90
+    for a, b in zip(default.records, placed.records):
+        assert b.p == pytest.approx(a.p, abs=1e-9)
+        assert b.theta_dot == pytest.approx(a.theta_dot, abs=1e-9)
+    assert placed.max_constraint_error_mm == pytest.approx(default.max_constraint_error_mm,
+                                                           abs=1e-6)
+
+
+def test_a_plane_that_misses_c_is_refused_with_the_distance():
+    config = load_config(config_path('controller.yaml'), {'duration': 1.0})
+    missed = config.with_values(**plane_at_theta0(config, 0.0123))
+    with pytest.raises(InvalidParameter) as raised:
+        simulate(missed)
+    assert str(raised.value) == ('cannot start from initial_joint_positions: C is 12.3 mm from '
+                                 'constraint_plane (constraint_tolerance 1 mm)')
+    with pytest.raises(InvalidParameter, match='C is 12.3 mm from constraint_plane'):
+        simulate_plant(missed, plant='kinematic')
+    # within the tolerance it runs
+    assert simulate(config.with_values(constraint_tolerance=0.013,
+                                       **plane_at_theta0(config, 0.0123))).steps == 100
+
+
+def test_a_waypoints_run_lasts_the_file_offline_as_live(tmp_path):
+    # duration (40 s) is a figure-8's and a hold's; a waypoints run ends at the file's
+    # last time, as the live loop is DONE there
+    path = tmp_path / 'path.csv'
+    path.write_text('t,x,y,z\n0,0,0,0\n0.5,0.01,0,0\n1.5,0.01,0.01,0\n')
+    config = load_config(None, {'trajectory': 'waypoints', 'waypoints_file': str(path)})
+    assert config.duration == 40.0
+    synchronous = simulate(config)
+    assert synchronous.steps == 150
+    plant = simulate_plant(config, plant='kinematic')
+    assert plant.tracking_lost == '' and abs(plant.steps - synchronous.steps) <= 1

@@ -351,3 +351,29 @@ def test_every_command_is_finite_within_limits_and_keeps_the_constraint(campaign
              sum(count.values()), 'finite, within speed limits, constraint velocity '
              'H J_C theta_dot within 1e-9 m/s', 'held for every example '
              f"({count['closed_form']} closed-form, {count['qp']} QP)")
+
+
+# --- a constraint plane given in the base frame; a waypoints run's end ---------------------
+
+def test_start_is_refused_with_the_distance_of_c_from_a_given_plane(loop_factory):
+    start = build_constrained_arm(load_config(None, {})).evaluate(THETA0, False)
+    normal = np.array(start.constraint_normals_base[0])
+    for offset_m, why in ((0.0123, 'cannot start: C is 12.3 mm from constraint_plane '
+                                   '(constraint_tolerance 1 mm)'), (0.0005, '')):
+        point = (start.constraint_position_m + offset_m * normal).tolist()
+        loop = loop_factory(autostart=False, constraint_plane_point=tuple(point),
+                            constraint_plane_normals=tuple(normal.tolist()))
+        feed(loop, THETA0, 0.0, 1)
+        assert loop.start(0.0) == why
+        if not why:                    # the run's plane is the one given, in B
+            assert loop.start_anchor.p_C0 == pytest.approx(point)
+            assert loop.anchor.H_B == pytest.approx(normal[None])
+
+
+def test_a_waypoints_run_is_done_at_the_files_end(loop_factory, tmp_path):
+    path = tmp_path / 'path.csv'
+    path.write_text('t,x,y,z\n0,0,0,0\n0.3,0.005,0,0\n')
+    loop = loop_factory(autostart=True, trajectory='waypoints', waypoints_file=str(path))
+    assert loop.duration_s == 0.3
+    modes = [out.mode for out in feed(loop, THETA0, 0.0, 40)]
+    assert modes.index(Mode.DONE) == 31            # tracks t = 0 .. 0.30 s: 31 periods

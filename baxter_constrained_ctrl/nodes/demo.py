@@ -20,6 +20,7 @@ import yaml
 
 from .processes import NODES, start_node, stop_node
 from ..errors import BaxterCtrlError
+from ..factory import run_duration_s
 from ..interface import CONTROLLER_NODE, private_name, START_SERVICE
 from ..params import ControllerConfig, two_node_parameters
 from ..resources import config_path
@@ -80,7 +81,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     params = bag_path / 'parameters.yaml'
     params.write_text(settings)
     write_bag_info(bag_path)
-    duration = config.duration
+    duration = run_duration_s(config)     # a waypoints file's, as the node's DONE
     # no rclpy signal handlers: Ctrl-C / SIGTERM reach our finally with the context alive
     rclpy.init(args=ros_arguments([]), signal_handler_options=SignalHandlerOptions.NO)
     recorder = BagRecorder(writer, topics, config.joint_state_topic,

@@ -70,9 +70,11 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        lo=-1.0, hi=1.0, length=3),
     _S('figure8_period', 40.0, 'figure-8 period 2 pi / omega [s]', lo=0.0, hi=1e4,
        positive=True),
-    _S('duration', 40.0, 'trajectory duration [s]', lo=0.0, hi=1e6, positive=True),
+    _S('duration', 40.0, 'how long a figure8 or hold run tracks [s]; a waypoints run lasts '
+       "its file's last time instead, live (done there) and offline alike", lo=0.0, hi=1e6,
+       positive=True),
     _S('waypoints_file', '', 'CSV or YAML of timed waypoints (t, x, y, z) relative to the '
-       'start [s, m]'),
+       "start [s, m]; the run ends at the last one's time (duration does not apply)"),
     _S('waypoints_interpolation', 'linear', 'linear | cubic', choices=('linear', 'cubic')),
     _S('initial_joint_positions', list(PAPER_THETA0), 'theta(0) of offline runs [rad]',
        lo=-math.pi * 2, hi=math.pi * 2, length=7),
