@@ -334,6 +334,13 @@ def _analysis_summary(r: dict) -> str:
     d = r['disagreement']
     lines.append(f"node vs recomputation: tool {d['tool_position_mm']:.2e} mm, w_M "
                  f"{d['w_M_relative']:.1e}, w_C {d['w_C_relative']:.1e} (relative)")
+    for goal in r.get('goals', ()):
+        g = goal['recomputed']
+        lines.append(
+            f"goal {goal['goal_id'][:8]}: code {goal['error_code']} {goal['error_string']}; "
+            f"max |e| {g['max_error_mm']:.3f} mm, rms {g['rms_error_mm']:.3f} mm, max |g| "
+            f"{g['max_constraint_error_mm']:.4f} mm, W_M {g['W_M']:.4f}, W_C {g['W_C']:.2f} "
+            f"(recomputed; the result's within {goal['agreement'] * 100:.2f} %)")
     if 'bag' in r:
         lines.append(f"bag: {r['bag']}")
     if not r.get('complete', True):

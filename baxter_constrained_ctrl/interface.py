@@ -51,6 +51,8 @@ START_SERVO_SERVICE = '~/start_servo'
 TOOL_TARGET_TOPIC = '~/tool_target'
 TOOL_VELOCITY_TOPIC = '~/tool_velocity'
 FOLLOW_TOOL_PATH_ACTION = '~/follow_tool_path'
+GOAL_RECORDS_TOPIC = '~/goal_records'
+"""baxter_constrained_ctrl_msgs/GoalRecord: each goal's end, its window and result (latched)."""
 """baxter_constrained_ctrl_msgs/action/FollowToolPath: a timed path of the tool point."""
 
 
@@ -88,6 +90,7 @@ TOPIC_TYPES: dict[str, str] = {
     DIAGNOSTICS_TOPIC: 'diagnostic_msgs/msg/DiagnosticArray',
     ROBOT_DESCRIPTION_TOPIC: 'std_msgs/msg/String',
     private_name(MARKERS_TOPIC): 'visualization_msgs/msg/MarkerArray',
+    private_name(GOAL_RECORDS_TOPIC): 'baxter_constrained_ctrl_msgs/msg/GoalRecord',
 }
 """Every topic a run records with the default names, with its type."""
 
@@ -135,7 +138,8 @@ def theta_dot_metrics(joints: Sequence[str]) -> list[str]:
 
 __all__ = ['BASE_FRAME', 'BAXTER_COMMAND_TOPIC', 'COMMAND_MESSAGES', 'COMMAND_TIMEOUT_TOPIC',
            'COMMAND_TOPICS', 'COMMAND_TYPES', 'command_topic_for', 'CONTROLLER_NODE',
-           'DESIRED_TOPIC', 'DIAGNOSTICS_TOPIC', 'FOLLOW_TOOL_PATH_ACTION', 'HARDWARE_ID',
+           'DESIRED_TOPIC', 'DIAGNOSTICS_TOPIC', 'FOLLOW_TOOL_PATH_ACTION', 'GOAL_RECORDS_TOPIC',
+           'HARDWARE_ID',
            'JOINT_STATE_RATE_TOPIC', 'JOINT_STATE_TOPIC', 'MARKERS_TOPIC', 'Metric',
            'METRICS_TOPIC', 'MOCK_NODE', 'NODE_NAMES', 'PLANTS', 'private_name',
            'ROBOT_DESCRIPTION_TOPIC', 'ROBOT_STATE_TOPIC', 'SIMULATION_PLANTS', 'START_SERVICE',

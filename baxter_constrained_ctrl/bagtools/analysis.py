@@ -21,7 +21,8 @@ import numpy as np
 from .bagio import bag_format_version, check_bag_directory, read_bag, read_until_damaged
 from ..errors import BagError, BaxterCtrlError, SingularConfiguration
 from ..factory import build_constrained_arm, constraint_plane
-from ..interface import (COMMAND_MESSAGES, CONTROLLER_NODE, DESIRED_TOPIC, JOINT_STATE_TOPIC,
+from ..interface import (COMMAND_MESSAGES, CONTROLLER_NODE, DESIRED_TOPIC, GOAL_RECORDS_TOPIC,
+                         JOINT_STATE_TOPIC,
                          Metric, METRICS_TOPIC, private_name, TOOL_TOPIC, VELOCITY_COMMAND_TOPIC,
                          VELOCITY_MODE)
 from ..params import ControllerConfig, load_config, read_node_parameters
@@ -30,6 +31,7 @@ from ..stats import distribution
 DESIRED = private_name(DESIRED_TOPIC)
 ACTUAL = private_name(TOOL_TOPIC)
 METRICS = private_name(METRICS_TOPIC)
+GOALS = private_name(GOAL_RECORDS_TOPIC)
 SETTLE_S = 1.0
 """Errors are also reported from this long after the first tracked sample on [s]."""
 STAMP_TOLERANCE_NS = 500_000
@@ -51,6 +53,7 @@ class RunData:
     actual: list[tuple[int, np.ndarray]]   # stamped with the joint state they come from
     metrics: list[tuple[int, dict]]
     commands: list[tuple[int, np.ndarray]]  # receive time
+    goals: list = field(default_factory=list)   # GoalRecord messages: each goal's end
     skipped: dict[str, int] = field(default_factory=dict)   # what was left out, and why
     topics: dict[str, int] = field(default_factory=dict)    # messages read per topic
     joint_state_topic: str = JOINT_STATE_TOPIC
@@ -91,6 +94,8 @@ def collect(messages: Iterable, joints: list[str], joint_state_topic: str = JOIN
             (data.desired if topic == DESIRED else data.actual).append(point)
         elif topic == METRICS:
             data.metrics.append((_stamp_ns(msg), dict(zip(msg.name, msg.position))))
+        elif topic == GOALS:
+            data.goals.append(msg)
         elif topic == command_topic:
             command = _command_velocities(msg, joints)
             if command is None:
@@ -321,9 +326,52 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
         'disagreement': {'tool_position_mm': disagreement_mm,
                          **_index_disagreement(metrics, evaluations)},
         'skipped': dict(data.skipped),
+        'goals': [goal_figures(goal, desired, actual, evaluations,
+                               lambda s: starts.get(run_of.get(s)), config.dt_s)
+                  for goal in data.goals],
     }
     summary['failed'] = failures(summary)
     return summary, series
+
+
+def goal_figures(goal, desired, actual, evaluations, plane_at, dt_s: float) -> dict:
+    r"""
+    Return one goal's result as the node sent it, and recomputed from the joint states.
+
+    Over the periods whose joint state lies in the goal's window (its record's first and
+    last stamp): ``max |e|``, ``sqrt(mean |e|^2)`` [mm] with ``e = p_d - p(theta)``, the
+    largest ``max |g|`` against the run's plane [mm], ``W_M = sum w_M dt``,
+    ``W_C = sum w_C dt`` (``dt`` the time between periods, ``T`` for the first), the
+    relative difference of each, and the largest of those (``agreement``).
+    """
+    errors, deviations, W_M, W_C, last_t = [], [], 0.0, 0.0, None
+    for (t_ns, p_d), (stamp, _) in zip(desired, actual):
+        ev = evaluations.get(stamp)
+        if not goal.first_stamp_ns <= stamp <= goal.last_stamp_ns or ev is None:
+            continue
+        errors.append(float(np.linalg.norm(p_d - ev.tool_position_m)))
+        plane = plane_at(stamp)
+        if plane is not None:
+            deviations.append(float(np.abs(plane.deviation_m(ev.constraint_position_m)).max()))
+        dt = dt_s if last_t is None else (t_ns - last_t) * 1e-9
+        last_t = t_ns
+        W_M += ev.w_M * dt
+        W_C += ev.w_C * dt
+    errors = np.array(errors)
+    recomputed = {
+        'max_error_mm': float(errors.max()) * 1e3 if errors.size else 0.0,
+        'rms_error_mm': float(np.sqrt((errors ** 2).mean())) * 1e3 if errors.size else 0.0,
+        'max_constraint_error_mm': max(deviations, default=0.0) * 1e3,
+        'W_M': W_M, 'W_C': W_C}
+    result = {'max_error_mm': goal.max_error * 1e3, 'rms_error_mm': goal.rms_error * 1e3,
+              'max_constraint_error_mm': goal.max_constraint_error * 1e3,
+              'W_M': goal.w_m, 'W_C': goal.w_c}
+    relative = {k: abs(recomputed[k] - v) / abs(v) if v else abs(recomputed[k])
+                for k, v in result.items()}
+    return {'goal_id': goal.goal_id, 'error_code': int(goal.error_code),
+            'error_string': goal.error_string, 'fallbacks': int(goal.fallbacks),
+            'periods': int(errors.size), 'result': result, 'recomputed': recomputed,
+            'relative_difference': relative, 'agreement': max(relative.values(), default=0.0)}
 
 
 def command_violations(commands: list[tuple[int, np.ndarray]], config: ControllerConfig,

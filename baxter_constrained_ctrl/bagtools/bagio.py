@@ -39,7 +39,14 @@ BAXTER_MESSAGES = {
         'uint8 ESTOP_SOURCE_FAULT=3\nuint8 ESTOP_SOURCE_BRAIN=4\n',
 }
 """Rethink's two messages (interfaces/baxter_core_msgs), which the Jazzy typestore lacks."""
-for _name, _text in BAXTER_MESSAGES.items():
+PACKAGE_MESSAGES = {
+    'baxter_constrained_ctrl_msgs/msg/GoalRecord':
+        'string goal_id\nint64 first_stamp_ns\nint64 last_stamp_ns\nint32 error_code\n'
+        'string error_string\nfloat64 max_error\nfloat64 rms_error\n'
+        'float64 max_constraint_error\nfloat64 w_m\nfloat64 w_c\nuint32 fallbacks\n',
+}
+"""This package's messages that bags hold (interfaces/baxter_constrained_ctrl_msgs)."""
+for _name, _text in {**BAXTER_MESSAGES, **PACKAGE_MESSAGES}.items():
     TYPESTORE.register(get_types_from_msg(_text, _name))
 
 

@@ -9,7 +9,9 @@ cancel brings the desired point to rest within ``stop_time``. ``~/tool_target``
 (geometry_msgs/PointStamped) and ``~/tool_velocity`` (geometry_msgs/TwistStamped, linear
 part; a non-zero angular part is refused) stream a target to the servo filter once
 ``~/start_servo`` (std_srvs/Trigger) was called, or with ``servo_autostart``. Every
-switch of task is logged. Callbacks only convert messages and call the loop.
+switch of task is logged; each goal's end goes to ``~/goal_records``
+(baxter_constrained_ctrl_msgs/GoalRecord, the last `RECORDS_KEPT` kept for late joiners)
+for bags and ``analyze``. Callbacks only convert messages and call the loop.
 """
 
 from __future__ import annotations
@@ -19,16 +21,21 @@ import time
 
 from action_msgs.msg import GoalStatus
 from baxter_constrained_ctrl_msgs.action import FollowToolPath
+from baxter_constrained_ctrl_msgs.msg import GoalRecord
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PointStamped, TwistStamped
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.task import Future
 from std_srvs.srv import Trigger
 
-from ..interface import (BASE_FRAME, FOLLOW_TOOL_PATH_ACTION, Metric, START_SERVO_SERVICE,
-                         TOOL_TARGET_TOPIC, TOOL_VELOCITY_TOPIC)
+from ..interface import (BASE_FRAME, FOLLOW_TOOL_PATH_ACTION, GOAL_RECORDS_TOPIC, Metric,
+                         START_SERVO_SERVICE, TOOL_TARGET_TOPIC, TOOL_VELOCITY_TOPIC)
 from ..task import GoalCode, GoalResult, ToolPathGoal
+
+RECORDS_KEPT = 100
+"""~/goal_records keeps this many of the last goals' records for late subscribers."""
 
 
 def duration_s(duration: Duration) -> float:
@@ -86,6 +93,8 @@ class TaskServer:
         self.server = ActionServer(
             node, FollowToolPath, FOLLOW_TOOL_PATH_ACTION, self._execute,
             goal_callback=self._on_goal, cancel_callback=self._on_cancel)
+        self.records = node.create_publisher(GoalRecord, GOAL_RECORDS_TOPIC, QoSProfile(
+            depth=RECORDS_KEPT, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         node.create_subscription(PointStamped, TOOL_TARGET_TOPIC, self._on_target, 10)
         node.create_subscription(TwistStamped, TOOL_VELOCITY_TOPIC, self._on_velocity, 10)
         node.create_service(Trigger, START_SERVO_SERVICE, self._on_start_servo)
@@ -149,6 +158,13 @@ class TaskServer:
         else:
             self.node.get_logger().warning(said)
         done.set_result(result_msg(result))
+        s = result.statistics
+        self.records.publish(GoalRecord(
+            goal_id=result.goal_id, first_stamp_ns=s.first_stamp_ns,
+            last_stamp_ns=s.last_stamp_ns,
+            error_code=int(result.code), error_string=result.message, max_error=s.max_error_m,
+            rms_error=s.rms_error_m, max_constraint_error=s.max_constraint_error_m, w_m=s.W_M,
+            w_c=s.W_C, fallbacks=s.fallbacks))
 
     def log_switches(self) -> None:
         """Say in the log what replaced what (`Tasks.switches`)."""

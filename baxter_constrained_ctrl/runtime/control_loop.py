@@ -395,7 +395,7 @@ class ControlLoop:
         constraint_error = float(np.abs(deviation).max())
         self.tasks.observe(t, now_s, float(np.linalg.norm(error)), constraint_error,
                            measured.w_M, measured.w_C, command.status is Status.FALLBACK,
-                           self.config)
+                           self.config, latest.stamp_ns)
         metrics = period_metrics(
             evaluation.w_M, evaluation.w_C,
             float(np.abs(evaluation.constraint_velocity(theta_dot)).max()), error,

@@ -148,8 +148,12 @@ class Tasks:
         self._servo_moving = False
 
     def observe(self, t: float, now_s: float, error_m: float, constraint_error_m: float,
-                w_M: float, w_C: float, fallback: bool, config) -> None:
-        """Gather one tracking period of the measured pose; end or stop tasks that are due."""
+                w_M: float, w_C: float, fallback: bool, config, stamp_ns: int = -1) -> None:
+        """
+        Gather one tracking period of the measured pose; end or stop tasks that are due.
+
+        ``stamp_ns``: the header stamp of the joint state measured (a bag finds it again).
+        """
         dt = config.dt_s if self._last_t is None else max(t - self._last_t, 0.0)
         self._last_t = t
         if self.source is Source.SERVO and self._servo_moving and \
@@ -160,7 +164,7 @@ class Tasks:
         goal = self.goal
         if goal is None:
             return
-        goal.statistics.add(error_m, constraint_error_m, w_M, w_C, dt, fallback)
+        goal.statistics.add(error_m, constraint_error_m, w_M, w_C, dt, fallback, stamp_ns)
         if goal.ending is not None:
             if t >= goal.rest_s:
                 self._finish(*goal.ending)

@@ -127,11 +127,20 @@ class GoalStatistics:
     W_C: float = 0.0
     fallbacks: int = 0
     periods: int = 0
+    first_stamp_ns: int = -1           # the joint states of the first and last period
+    last_stamp_ns: int = -1
     _squares: float = field(default=0.0, repr=False)
 
     def add(self, error_m: float, constraint_error_m: float, w_M: float, w_C: float,
-            dt_s: float, fallback: bool) -> None:
-        """Add one period: ``|e|`` [m], ``max |g|`` [m], the indices, its length ``dt`` [s]."""
+            dt_s: float, fallback: bool, stamp_ns: int = -1) -> None:
+        """
+        Add one period: ``|e|`` [m], ``max |g|`` [m], the indices, its length ``dt`` [s].
+
+        ``stamp_ns``: the header stamp of the joint state the period measured.
+        """
+        if self.periods == 0:
+            self.first_stamp_ns = stamp_ns
+        self.last_stamp_ns = stamp_ns
         self.periods += 1
         self.max_error_m = max(self.max_error_m, error_m)
         self._squares += error_m * error_m

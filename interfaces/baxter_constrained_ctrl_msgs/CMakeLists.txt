@@ -9,6 +9,7 @@ find_package(std_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/GoalRecord.msg"
   "msg/ToolPathPoint.msg"
   "action/FollowToolPath.action"
   DEPENDENCIES builtin_interfaces geometry_msgs std_msgs action_msgs
