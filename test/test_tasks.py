@@ -6,12 +6,13 @@ Goals, cancels, preemptions and streamed inputs are given by a script between pe
 from the states the arm reached (the report's records), never from the commands.
 """
 
-import numpy as np
-import pytest
-
 from baxter_constrained_ctrl.offline.closed_loop import simulate_plant
 from baxter_constrained_ctrl.params import load_config
+from baxter_constrained_ctrl.runtime.control_loop import ControlLoop
 from baxter_constrained_ctrl.task import GoalCode, ToolPathGoal
+from helpers import THETA0
+import numpy as np
+import pytest
 
 NAN3 = (np.nan, np.nan, np.nan)
 
@@ -109,7 +110,6 @@ def test_cancel_comes_to_rest_within_stop_time_along_the_path_and_holds(controll
     rest = t > canceled + 0.5 + 0.02                     # stop_time + 2 periods
     assert np.ptp(p_d[rest], axis=0).max() == 0.0        # the desired point holds
     tool_speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
-    print(controller, tool_speed[rest[1:]][:5], tool_speed[t[1:] > canceled + 1.0].max())
     # the tool: at rest with the desired point (the QP closes its error band after it,
     # with its error time constant), and within the goal tolerance of it
     assert tool_speed[t[1:] > canceled + 1.0].max() < 1e-4
@@ -130,8 +130,8 @@ def test_a_second_goal_and_a_streamed_target_preempt_without_a_jump():
         if 'servo' not in state and t >= 2.0:
             state['servo'] = loop.servo_input(t, velocity_m_s=np.array([0.0, 0.01, 0.0]))
     records, results = run(script, 'qp', 'kinematic', duration=3.0, servo_autostart=True)
-    assert [(r.goal_id, r.code) for r in results] == [('a', GoalCode.ABORTED),
-                                                       ('b', GoalCode.ABORTED)]
+    assert [(r.goal_id, r.code) for r in results] == [
+        ('a', GoalCode.ABORTED), ('b', GoalCode.ABORTED)]
     assert 'preempted by goal b' in results[0].message
     assert 'preempted by servoing' in results[1].message
     p_d = np.array([r.p_d for r in records])
@@ -151,8 +151,6 @@ def test_a_path_tolerance_too_tight_aborts_the_goal_and_holds():
 
 def test_start_is_explicit_refused_over_the_trajectory_and_preempts_a_goal():
     config = load_config(None, {'controller': 'closed_form', 'autostart': False})
-    from baxter_constrained_ctrl.runtime.control_loop import ControlLoop
-    from helpers import THETA0
     loop = ControlLoop(config)
     for k in range(3):
         loop.on_joint_state(loop.joints, THETA0, int(k * 1e7), k * 0.01)

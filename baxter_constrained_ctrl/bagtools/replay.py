@@ -53,6 +53,10 @@ def replay_bag(bag: str | Path, config_file: str | None = None,
 
 def replay_run(data, config: ControllerConfig) -> dict:
     """Recompute every recorded period's command; return the max and RMS differences."""
+    if data.goals:
+        raise BagError(f'the run followed {len(data.goals)} goal(s) given at run time '
+                       '(~/goal_records): replay rebuilds the built-in trajectory only; '
+                       '`baxter_ctrl analyze` checks each goal against the joint states')
     joints = list(config.joints)
     starts = run_starts(data)
     tracking = [(stamp, m) for stamp, m in data.metrics
