@@ -7,6 +7,7 @@ Low in the house: the offline simulation fills them, the bag tools write them as
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import Iterable
 
 import numpy as np
 import numpy.typing as npt
@@ -61,6 +62,8 @@ class RunReport:
     max_actual_constraint_velocity_mm_s: float = 0.0
     speed_box_fraction: float = 0.0
     speed_box_fraction_after_settle: float = 0.0
+    fallback_switches: int = 0
+    """Chatter: periods whose status (solved or fallback) differs from the one before."""
     tracking_lost: str = ''
     """Why the arm stopped following the path before its end ('' if it never did)."""
     records: list[StepRecord] = field(default_factory=list, repr=False)
@@ -72,9 +75,22 @@ class RunReport:
         return out
 
 
+def fallback_switches(fell_back: Iterable[bool]) -> int:
+    """
+    Return the chatter of a run: the switches between solving and falling back.
+
+    ``fell_back``: per period in order, whether its command was a fallback (the QP
+    unsolved, `Status.FALLBACK`). The count is the number of periods whose flag differs
+    from the previous period's: 0 for a run that never fell back or always did, 2 for one
+    fallback episode in the middle of a run.
+    """
+    flags = np.asarray(list(fell_back), dtype=bool)
+    return int(np.count_nonzero(flags[1:] != flags[:-1]))
+
+
 def step_time_summary(step_times_s: npt.ArrayLike) -> dict[str, float]:
     """Return the median, p99 and max of step times [s], in ms."""
     return distribution(step_times_s, 1e3)
 
 
-__all__ = ['LIMIT_TOL', 'RunReport', 'step_time_summary', 'StepRecord']
+__all__ = ['fallback_switches', 'LIMIT_TOL', 'RunReport', 'step_time_summary', 'StepRecord']

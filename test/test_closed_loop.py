@@ -7,11 +7,13 @@ commands that were meant to reach them.
 
 from baxter_constrained_ctrl.errors import InvalidParameter
 from baxter_constrained_ctrl.factory import build_constrained_arm
-from baxter_constrained_ctrl.offline.closed_loop import PlantTiming, simulate_plant
+from baxter_constrained_ctrl.model.kinematics import ArmModel
+from baxter_constrained_ctrl.offline.closed_loop import _Events, PlantTiming, simulate_plant
 from baxter_constrained_ctrl.offline.plant_metrics import PlantMetrics
 from baxter_constrained_ctrl.offline.simulation import simulate
 from baxter_constrained_ctrl.params import load_config
 from baxter_constrained_ctrl.resources import config_path
+from baxter_constrained_ctrl.runtime.mock_arm import MockArm
 import numpy as np
 import pytest
 
@@ -109,3 +111,47 @@ def test_bad_plant_timing_is_refused():
         PlantTiming(latency_s=-1.0)
     with pytest.raises(InvalidParameter, match='plant must be one of kinematic, dynamic'):
         simulate_plant(load_config(), 'qp', 'hydraulic')
+
+
+def first_motion_period(report) -> int:
+    """Return the first recorded period at which the arm has left its start angles."""
+    q0 = report.records[0].q
+    return next(k for k, r in enumerate(report.records) if np.any(r.q != q0))
+
+
+@pytest.mark.parametrize('delay_periods', [0, 5])
+def test_the_arm_moves_only_once_the_first_command_is_delivered(delay_periods):
+    # seen from the angles the arm reached: at once, the first command has moved it by the
+    # next period; delivered 5 periods late, the arm stays put 5 periods longer
+    config = load_config(config_path('controller.yaml'), {'duration': 0.5})
+    T = config.dt_s
+    report = simulate_plant(config, 'qp', 'kinematic',
+                            PlantTiming(command_latency_s=delay_periods * T), keep_records=True)
+    assert first_motion_period(report) == 1 + delay_periods
+
+
+class RecordingArm(MockArm):
+    """A kinematic plant that notes each command as it takes effect."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.executed = []
+
+    def command(self, theta_dot, now_s):
+        super().command(theta_dot, now_s)
+        self.executed.append((now_s, float(theta_dot[0])))
+
+
+def test_commands_with_jitter_take_effect_late_and_in_the_order_sent():
+    arm = RecordingArm(ArmModel(), np.array(load_config(config_path('controller.yaml'))
+                                            .initial_joint_positions))
+    timing = PlantTiming(command_latency_s=0.004, command_jitter_s=0.008)
+    events = _Events(arm, timing, np.random.default_rng(3))
+    for k in range(100):                            # a command every 2 ms, jitter 8 ms
+        events.run_until(0.002 * k)
+        events.commands.send(np.full(7, 1e-3 * k), 0.002 * k)
+    events.run_until(1.0)
+    sent = [1e-3 * k for k in range(100)]
+    assert [v for _, v in arm.executed] == pytest.approx(sent)     # none overtaken
+    delays = np.array([t for t, _ in arm.executed]) - 0.002 * np.arange(100)
+    assert delays.min() >= 0.004 - 1e-12 and delays.max() > 0.004 + 0.001

@@ -66,6 +66,33 @@ def test_mock_integrates_commands_and_stops_after_the_timeout(ros):
     assert mock.arm.timeouts == 1
 
 
+def test_commands_take_effect_command_latency_after_they_arrive_in_order(ros):
+    _, probe, context, executor = ros
+    mock = MockBaxter(context=context, parameter_overrides=[
+        Parameter('command_latency', value=0.05), Parameter('command_jitter', value=0.02)])
+    executor.add_node(mock)
+    arrived, executed = [], []
+    take, execute = mock._command, mock.arm.command
+    mock._command = lambda values: (arrived.append((time.monotonic(), values[0])),
+                                    take(values))
+    mock.arm.command = lambda theta_dot, now_s: (executed.append((now_s, theta_dot[0])),
+                                                 execute(theta_dot, now_s))
+    pub = probe.node.create_publisher(Float64MultiArray,
+                                      '/right_arm_velocity_controller/commands', 10)
+    count = [0]
+
+    def send():
+        count[0] += 1
+        pub.publish(Float64MultiArray(data=[1e-3 * count[0]] + [0.0] * 6))
+    probe.spin(0.3, send)
+    probe.spin_until(lambda: len(executed) == len(arrived), 5.0, 'the commands in flight')
+    mock.destroy_node()
+    assert len(arrived) > 5
+    assert [v for _, v in executed] == [v for _, v in arrived]     # none overtaken
+    delays = np.array([e for e, _ in executed]) - np.array([a for a, _ in arrived])
+    assert delays.min() >= 0.05 - 1e-6 and delays.max() <= 0.07 + 0.03, delays
+
+
 def test_dynamic_mock_publishes_every_joint_with_velocity_and_effort(ros):
     _, probe, context, executor = ros
     mock = MockBaxter(context=context, parameter_overrides=[

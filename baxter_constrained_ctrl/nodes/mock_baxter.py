@@ -3,11 +3,12 @@ mock_baxter: a stand-in for Baxter that executes right-arm velocity commands.
 
 Publishes ``/robot/joint_states`` for all of Baxter's joints (positions, velocities and
 efforts of the plant) on its own clock at ``publish_rate_hz``, each ``latency`` (+ up to
-``jitter``) after it was sampled. The plant (parameter ``plant``) is the kinematic
-`MockArm` (speed and angle limits clamped) or the MuJoCo `DynamicArm` (Baxter's inertias,
-gravity compensation, velocity servo), stepped in fixed steps of
-``1 / integration_rate_hz`` when a command arrives and before each state is published
-(`advance`). The arm holds after ``command_timeout`` s without a command. Optional faults
+``jitter``) after it was sampled; the arm executes each command ``command_latency`` (+ up
+to ``command_jitter``) after it arrived, in order (`Delivery`). The plant (parameter
+``plant``) is the kinematic `MockArm` (speed and angle limits clamped) or the MuJoCo
+`DynamicArm` (Baxter's inertias, gravity compensation, velocity servo), stepped in fixed
+steps of ``1 / integration_rate_hz`` when a command takes effect and before each state is
+published (`advance`). The arm holds after ``command_timeout`` s without a command. Optional faults
 for tests: dropped messages, position noise.
 
 Baxter's own interface as well: ``command_type: baxter_joint_command`` takes
@@ -43,7 +44,8 @@ from ..interface import command_topic_for, MOCK_NODE
 from ..model.kinematics import ARM_JOINTS, ArmModel
 from ..params import MOCK_PARAMETERS, MOCK_SPECS, validate
 from ..runtime.baxter_robot import MAX_JOINT_STATE_RATE_HZ, values_by_name
-from ..runtime.mock_arm import BAXTER_JOINTS
+from ..runtime.delivery import Delivery
+from ..runtime.mock_arm import BAXTER_JOINTS, check_command
 from ..runtime.plants import build_plant
 
 
@@ -64,6 +66,7 @@ class MockBaxter(StartupParameters, Node):
         self._last_due = -np.inf
         self.rng = np.random.default_rng(p['seed'])
         self.pending: deque = deque()
+        self.commands = Delivery(p['command_latency'], p['command_jitter'], self.rng)
         self.index = [BAXTER_JOINTS.index(j) for j in ARM_JOINTS]
         self.state_pub = self.create_publisher(JointState, p['joint_state_topic'], 10)
         topic = command_topic_for(p['command_type'], p['command_topic'])
@@ -132,7 +135,8 @@ class MockBaxter(StartupParameters, Node):
                     return SetParametersResult(successful=False, reason=str(exc))
         if not self.enabled:                 # the arm holds where it is
             now = time.monotonic()
-            self.arm.advance(now, self._step_s)
+            self._advance(now)
+            self.commands.clear()
             self.arm.command(np.zeros(len(ARM_JOINTS)), now)
         return SetParametersResult(successful=True)
 
@@ -152,20 +156,31 @@ class MockBaxter(StartupParameters, Node):
 
     def _command(self, values) -> None:
         now = time.monotonic()
-        self.arm.advance(now, self._step_s)          # the old command up to now
+        self._advance(now)                           # the old commands up to now
         if not self.enabled:
             if np.any(np.asarray(values) != 0.0):
                 self.get_logger().warn('command ignored: the robot is disabled or e-stopped',
                                        throttle_duration_sec=1.0)
             return
         try:
-            self.arm.command(np.asarray(values, dtype=float), now)
+            values = check_command(self.arm.arm, values)
         except BaxterCtrlError as exc:
             self.get_logger().warn(f'command refused: {exc}', throttle_duration_sec=1.0)
+            return
+        self.commands.send(values, now)
+        self._advance(now)
+
+    def _advance(self, now: float) -> None:
+        """Integrate the plant up to ``now``, each command taking effect when it arrives."""
+        while self.commands.next_arrival_s <= now:
+            arrival, values = self.commands.pop()
+            self.arm.advance(arrival, self._step_s)
+            self.arm.command(values, arrival)
+        self.arm.advance(now, self._step_s)
 
     def _publish(self) -> None:
         now = time.monotonic()
-        self.arm.advance(now, self._step_s)
+        self._advance(now)
         if now < self._first_state_s:                # fault injection: a slow start
             return
         if self.rng.random() >= self.params['drop_probability']:

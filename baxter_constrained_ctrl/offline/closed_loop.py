@@ -7,8 +7,11 @@ clock, at ``publish_rate_hz`` from a random phase, and each sample reaches the c
 ``latency_s`` (+ up to ``jitter_s``, uniform) later, in order; the controller runs every
 ``T`` from t = 0 on the latest sample that has arrived, exactly as `controller_node`
 does (the same `ControlLoop`: input checks, watchdog, compensation, start on the first
-state), and its command reaches the plant ``command_latency_s`` later. Every random draw
-comes from one seeded generator: a run is reproducible.
+state), and its command reaches the plant ``command_latency_s`` (+ up to
+``command_jitter_s``, uniform) later, in order: the arm executes the previous command
+until then. (The controller's own ``command_latency`` parameter is its estimate of that
+delay, FORMULATION §11; the plant's is set here.) Every random draw comes from one seeded
+generator: a run is reproducible.
 
 The report's figures are `PlantMetrics`' from the plant's state at each period (the
 states the arm reached), never from the commands.
@@ -16,7 +19,6 @@ states the arm reached), never from the commands.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 import math
 import time
@@ -28,8 +30,10 @@ from .plant_metrics import PlantMetrics
 from ..errors import InvalidParameter, shown
 from ..interface import PLANTS
 from ..params import ControllerConfig
-from ..report import LIMIT_TOL, RunReport, step_time_summary, StepRecord
+from ..report import (fallback_switches, LIMIT_TOL, RunReport, step_time_summary,
+                      StepRecord)
 from ..runtime.control_loop import ControlLoop, DONE, TRACKING
+from ..runtime.delivery import Delivery
 from ..runtime.plants import build_plant
 
 
@@ -41,6 +45,7 @@ class PlantTiming:
     latency_s: float = 0.002
     jitter_s: float = 0.0
     command_latency_s: float = 0.0
+    command_jitter_s: float = 0.0
     step_s: float = 0.001
     seed: int = 0
 
@@ -48,6 +53,7 @@ class PlantTiming:
         checks = {'publish_rate_hz': self.publish_rate_hz > 0, 'latency_s': self.latency_s >= 0,
                   'jitter_s': self.jitter_s >= 0,
                   'command_latency_s': self.command_latency_s >= 0,
+                  'command_jitter_s': self.command_jitter_s >= 0,
                   'step_s': 0 < self.step_s <= 0.01}
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -56,32 +62,28 @@ class PlantTiming:
 
 
 class _Events:
-    """Time-ordered deliveries to the plant: joint-state samples and commands."""
+    """Time-ordered deliveries: joint-state samples to the controller, commands to the plant."""
 
     def __init__(self, plant, timing: PlantTiming, rng: np.random.Generator) -> None:
-        self.plant, self.timing, self.rng = plant, timing, rng
+        self.plant, self.timing = plant, timing
         self.sample_period_s = 1.0 / timing.publish_rate_hz
         self.next_sample_s = rng.uniform(0.0, self.sample_period_s)
-        self.arrivals: deque = deque()           # (arrival_s, stamp_s, q)
-        self.commands: deque = deque()           # (arrival_s, theta_dot)
-        self._last_arrival_s = -math.inf
+        self.states = Delivery(timing.latency_s, timing.jitter_s, rng)   # (stamp_s, q)
+        self.commands = Delivery(timing.command_latency_s, timing.command_jitter_s, rng)
 
     def run_until(self, t_s: float) -> None:
         """Advance the plant to ``t_s``, applying commands and taking samples on the way."""
         step = self.timing.step_s
         while True:
-            next_command = self.commands[0][0] if self.commands else math.inf
+            next_command = self.commands.next_arrival_s
             when = min(self.next_sample_s, next_command)
             if when > t_s:
                 break
             self.plant.advance(when, step)
             if next_command <= self.next_sample_s:
-                self.plant.command(self.commands.popleft()[1], when)
+                self.plant.command(self.commands.pop()[1], when)
                 continue
-            delay = self.timing.latency_s + self.timing.jitter_s * self.rng.random()
-            arrival = max(self._last_arrival_s, when + delay)        # in order
-            self._last_arrival_s = arrival
-            self.arrivals.append((arrival, when, self.plant.q.copy()))
+            self.states.send((when, self.plant.q.copy()), when)
             self.next_sample_s += self.sample_period_s
         self.plant.advance(t_s, step)
 
@@ -113,13 +115,14 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
     step_times, records = [], []
     joint_violations = speed_violations = 0
     first_halt = ''                     # the faults of the first halt after tracking began
+    fell_back: list[bool] = []          # per tracked period: its command a QP fallback
     for k in range(limit_periods):
         t = k * T
         events.run_until(t)
-        while events.arrivals and events.arrivals[0][0] <= t:
-            arrival, stamp, q = events.arrivals.popleft()
+        for arrival, (stamp, q) in events.states.arrived(t):
             loop.on_joint_state(loop.joints, q, int(round(stamp * 1e9)), arrival, stamp)
         started = time.perf_counter()
+        fallbacks_before = loop.fallbacks
         output = loop.step(t)
         if loop.mode == DONE:
             break
@@ -129,6 +132,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
                 f'{f.name}: {f.message}' for f in output.faults)
         if output.mode == TRACKING and output.metrics:
             step_times.append(time.perf_counter() - started)
+            fell_back.append(loop.fallbacks > fallbacks_before)
             t_traj = loop.task_time_s(t)
             actual = loop.system.evaluate(arm_plant.q, False, loop.anchor)
             if metrics.samples == 0:
@@ -145,7 +149,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
                     actual.tool_position_m.copy(), actual.w_M, actual.w_C,
                     float(np.abs(actual.constraint_velocity(arm_plant.velocity)).max()),
                     ','.join(f.name for f in output.faults) or 'solved', step_times[-1]))
-        events.commands.append((t + timing.command_latency_s, theta_dot.copy()))
+        events.commands.send(theta_dot.copy(), t)
         if progress is not None:
             progress(min(k + 1, planned), planned)
     if not step_times:
@@ -160,6 +164,7 @@ def simulate_plant(config: ControllerConfig, controller_name: str | None = None,
         constrained_jacobian=config.constrained_jacobian, dt_s=T, steps=metrics.samples,
         max_constraint_velocity_mm_s=summary['max_actual_constraint_velocity_mm_s'],
         joint_limit_violations=joint_violations, speed_limit_violations=speed_violations,
-        fallbacks=loop.fallbacks, singular_steps=0, scaled_steps=0,
+        fallbacks=loop.fallbacks, fallback_switches=fallback_switches(fell_back),
+        singular_steps=0, scaled_steps=0,
         step_time_ms=step_time_summary(np.array(step_times)), plant=plant,
         tracking_lost=lost, records=records, **summary)

@@ -23,7 +23,7 @@ from ..factory import (build_constrained_arm, build_controller, build_trajectory
                        constraint_anchor)
 from ..model.constrained_jacobian import ConstrainedArm
 from ..params import ControllerConfig
-from ..report import LIMIT_TOL, RunReport, step_time_summary, StepRecord
+from ..report import fallback_switches, LIMIT_TOL, RunReport, step_time_summary, StepRecord
 from ..runtime.period import compute_period
 from ..runtime.prediction import CommandHistory
 
@@ -70,6 +70,7 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
     step_times = np.empty(steps)
     records: list[StepRecord] = []
     done, lost = 0, ''
+    fell_back: list[bool] = []
     for i in range(steps):
         t = i * T
         p_d = trajectory.sample(t).position_m
@@ -92,6 +93,7 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
         if command.status is Status.SINGULAR and not lost:
             lost = f'the controller halted at t = {t:.2f} s: {command.detail}'
         scaled += command.status in (Status.SPEED_SCALED, Status.LIMIT_SCALED)
+        fell_back.append(command.status is Status.FALLBACK)
         if keep_records:
             records.append(StepRecord(t, q.copy(), command.theta_dot.copy(), p_d.copy(),
                                       evaluation.tool_position_m.copy(), evaluation.w_M,
@@ -110,6 +112,7 @@ def simulate(config: ControllerConfig, controller_name: str | None = None,
         max_constraint_velocity_mm_s=max_cv * 1e3,
         joint_limit_violations=joint_violations, speed_limit_violations=speed_violations,
         fallbacks=getattr(controller, 'fallbacks', 0), singular_steps=singular,
+        fallback_switches=fallback_switches(fell_back),
         scaled_steps=scaled, step_time_ms=step_time_summary(step_times[:done]),
         tracking_lost=lost + (f' ({singular} periods halted)' if singular else ''),
         records=records, **plant.summary())

@@ -50,6 +50,12 @@ MOCK_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('latency', 0.0, 'transport delay added to every joint state [s]', lo=0.0, hi=5.0),
     _S('jitter', 0.0, 'extra random delay of every joint state, uniform in [0, jitter] [s] '
        '(order kept)', lo=0.0, hi=1.0),
+    _S('command_latency', 0.0, 'transport delay of every velocity command before the arm '
+       "executes it [s] (the link's; the controller's command_latency is its estimate)",
+       lo=0.0, hi=5.0),
+    _S('command_jitter', 0.0, 'extra random delay of every command, uniform in '
+       '[0, command_jitter] [s] (order kept: a command never overtakes the one before)',
+       lo=0.0, hi=1.0),
     _S('position_noise', 0.0, 'fault injection: std of noise added to positions [rad]',
        lo=0.0, hi=1.0),
     _S('seed', 0, 'random seed of the fault injection', lo=0, hi=2 ** 31 - 1),

@@ -71,7 +71,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.linalg import expm
 
-from .mock_arm import check_within_limits, FixedStepPlant
+from .mock_arm import check_command, check_within_limits, FixedStepPlant
 from ..errors import InvalidInput, ModelError
 from ..model.kinematics import ArmModel
 from ..resources import urdf_path
@@ -158,10 +158,7 @@ class DynamicArm(FixedStepPlant):
 
     def command(self, theta_dot: npt.ArrayLike, now_s: float) -> None:
         """Take a velocity command [rad/s], (7,) (arm joint order); non-finite ones are refused."""
-        theta_dot = np.asarray(theta_dot, dtype=float)
-        if theta_dot.shape != (self.arm.n,) or not np.all(np.isfinite(theta_dot)):
-            raise InvalidInput(f'velocity command must be {self.arm.n} finite numbers, got '
-                               f'{theta_dot.tolist()}')
+        theta_dot = check_command(self.arm, theta_dot)
         if np.any(np.abs(theta_dot) > self._speed):
             self.clamped_speed += 1
         self._command = np.clip(theta_dot, -self._speed, self._speed)

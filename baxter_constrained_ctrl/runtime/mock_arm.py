@@ -38,6 +38,15 @@ def check_within_limits(arm: ArmModel, q: npt.ArrayLike) -> np.ndarray:
     return q
 
 
+def check_command(arm: ArmModel, theta_dot: npt.ArrayLike) -> np.ndarray:
+    """Return a velocity command [rad/s] as (7,) floats; raise `InvalidInput` unless finite."""
+    theta_dot = np.asarray(theta_dot, dtype=float)
+    if theta_dot.shape != (arm.n,) or not np.all(np.isfinite(theta_dot)):
+        raise InvalidInput(f'velocity command must be {arm.n} finite numbers, got '
+                           f'{np.ravel(theta_dot).tolist()}')
+    return theta_dot
+
+
 class FixedStepPlant:
     """The clock both plants share: whole fixed steps of ``integrate`` up to a time."""
 
@@ -86,10 +95,7 @@ class MockArm(FixedStepPlant):
 
     def command(self, theta_dot: npt.ArrayLike, now_s: float) -> None:
         """Take a velocity command [rad/s] (arm joint order); non-finite ones are refused."""
-        theta_dot = np.asarray(theta_dot, dtype=float)
-        if theta_dot.shape != (self.arm.n,) or not np.all(np.isfinite(theta_dot)):
-            raise InvalidInput(f'velocity command must be {self.arm.n} finite numbers, got '
-                               f'{theta_dot.tolist()}')
+        theta_dot = check_command(self.arm, theta_dot)
         limit = self.arm.speed_limits_rad_s
         if np.any(np.abs(theta_dot) > limit):
             self.clamped_speed += 1

@@ -34,6 +34,7 @@ PLANT_NAMES = SIMULATION_PLANTS
 """``synchronous``: `simulate` (theta += theta_dot T); the others: `simulate_plant`."""
 TIMING_KEYS = {'publish_rate': 'publish_rate_hz', 'latency': 'latency_s',
                'jitter': 'jitter_s', 'command_latency': 'command_latency_s',
+               'command_jitter': 'command_jitter_s',
                'step': 'step_s'}
 """The spec's ``plant:`` keys and the `PlantTiming` field each sets."""
 SAMPLE_METHODS = ('sobol', 'lhs', 'random')
