@@ -31,7 +31,8 @@ from .params import (ControllerConfig, load_config, MOCK_SPECS, ParameterSpec,
 
 Handler = Callable[[argparse.Namespace], int]
 TIMING_OPTIONS = {'--publish-rate': 'publish_rate_hz', '--latency': 'latency_s',
-                  '--jitter': 'jitter_s', '--seed': 'seed'}
+                  '--jitter': 'jitter_s', '--command-latency': 'command_latency_s',
+                  '--command-jitter': 'command_jitter_s', '--seed': 'seed'}
 """The plant timing options and the `PlantTiming` fields they set."""
 BENCH_RATE_HZ, BENCH_DURATION_S = 500.0, 20.0
 """bench --node's defaults: control rate [Hz] and measured time [s]."""
@@ -128,14 +129,33 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     """Run the controllers x configurations x plants matrix and print one table."""
     from .offline.robustness import cases, format_table, print_progress, run_matrix
     check_output_file(args.json, '--json')
-    matrix = cases(args.controllers.split(','), args.configs.split(','),
-                   args.plants.split(','))
+    if args.axis == 'latency':
+        return _robustness_latency(args)
+    matrix = cases((args.controllers or 'closed_form,qp').split(','),
+                   (args.configs or 'controller.yaml,paper.yaml').split(','),
+                   (args.plants or ','.join(SIMULATION_PLANTS)).split(','))
     if args.out:
         check_output_directory(args.out, '--out', new=True)
     rows = run_matrix(matrix, args.jobs, _timing(args), print_progress, out=args.out)
     if args.json:
         _write_json({'rows': rows}, args.json)
     print(format_table(rows), file=_text_output(args))
+    return 0
+
+
+def _robustness_latency(args: argparse.Namespace) -> int:
+    """Run the latency axis: its rows set their own timing and plants, keep no study."""
+    from .offline.robustness import (format_latency_table, latency_cases, print_progress,
+                                     run_latency_axis)
+    _refuse_given(args, [o for o in TIMING_OPTIONS if o != '--seed'] + ['--plants', '--out'],
+                  "to the plants axis only (the latency axis sets its rows' timing and "
+                  'plants, and keeps no study directory)')
+    rows = latency_cases((args.controllers or 'qp').split(','),
+                         (args.configs or 'controller.yaml').split(','))
+    rows = run_latency_axis(rows, args.jobs, args.seed or 0, print_progress)
+    if args.json:
+        _write_json({'rows': rows}, args.json)
+    print(format_latency_table(rows), file=_text_output(args))
     return 0
 
 
@@ -351,6 +371,7 @@ def _plain_summary(summary: dict) -> str:
             f"joint-limit violations={summary['joint_limit_violations']} "
             f"speed-limit violations={summary['speed_limit_violations']} "
             f"fallbacks={summary['fallbacks']} "
+            f"fallback switches={summary['fallback_switches']} "
             f"step {st['median']:.3f}/{st['p99']:.3f}/{st['max']:.3f} ms (median/p99/max)")
 
 
@@ -410,6 +431,12 @@ def _add_timing_options(parser: argparse.ArgumentParser) -> None:
                         help='joint-state transport latency [s] (default 0.002)')
     parser.add_argument('--jitter', type=_ranged(MOCK_SPECS['jitter'], ' s'),
                         help='extra random latency, uniform in [0, J] [s] (default 0)')
+    parser.add_argument('--command-latency', type=_ranged(MOCK_SPECS['command_latency'], ' s'),
+                        help='command delivery delay to the plant [s] (default 0; the '
+                        "controller's estimate of it is --set command_latency=...)")
+    parser.add_argument('--command-jitter', type=_ranged(MOCK_SPECS['command_jitter'], ' s'),
+                        help='extra random command delay, uniform in [0, J] [s] (default 0; '
+                        'order kept)')
     parser.add_argument('--seed', type=_ranged(MOCK_SPECS['seed']),
                         help='random seed (default 0)')
 
@@ -440,10 +467,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser('robustness', help='both controllers x two configs x three plants: '
                        'errors and constraint figures from the states reached')
-    p.add_argument('--controllers', default='closed_form,qp')
-    p.add_argument('--configs', default='controller.yaml,paper.yaml',
-                   help="parameter files (names in the package's config/ or paths)")
-    p.add_argument('--plants', default=','.join(SIMULATION_PLANTS))
+    p.add_argument('--axis', choices=('plants', 'latency'), default='plants',
+                   help='plants: controllers x configs x plants (default); latency: the QP '
+                   'at 100 and 500 Hz, joint states 3 periods + up to 2 ms late, commands '
+                   'at once or 1 period + up to 2 ms late, kinematic and dynamic plants')
+    p.add_argument('--controllers', help='default closed_form,qp (latency axis: qp)')
+    p.add_argument('--configs', help="parameter files (names in the package's config/ or "
+                   'paths; default controller.yaml,paper.yaml, latency axis: controller.yaml)')
+    p.add_argument('--plants', help='default ' + ','.join(SIMULATION_PLANTS))
     p.add_argument('--jobs', type=_positive_int, default=os.cpu_count() or 1,
                    help='parallel processes (default: cores)')
     p.add_argument('--json', metavar='FILE', help="write the rows as JSON ('-': stdout)")

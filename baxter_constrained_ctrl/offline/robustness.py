@@ -11,14 +11,14 @@ workers; progress is one line per run.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 import sys
 from typing import Callable, Iterable
 
 from .closed_loop import PlantTiming
-from .study import DaskEngine, load_spec, run_study, SerialEngine, StudySpec
-from .study.run import raise_for_failures
+from .study import DaskEngine, expand, load_spec, run_study, SerialEngine, StudySpec
+from .study.run import raise_for_failures, RunFailed
 from .study.spec import TIMING_KEYS
 from ..interface import SIMULATION_PLANTS
 
@@ -97,6 +97,102 @@ def run_matrix(matrix: list[Case], jobs: int = 1, timing: PlantTiming = PlantTim
     return [rows[case] for case in matrix]
 
 
+LATENCY_RATES_HZ = (100.0, 500.0)
+LATENCY_PLANTS = ('kinematic', 'dynamic')
+STATE_LATENCY_PERIODS = 3
+"""Joint-state latency of the latency axis, in control periods."""
+STATE_JITTER_S = 0.002
+COMMAND_LATENCY_PERIODS = 1
+"""Command delivery delay of the latency axis' delayed rows, in control periods."""
+COMMAND_JITTER_S = 0.002
+LATENCY_COLUMNS = (('max_abs_error_after_settle_mm', 'max e after 1 s [mm]', '.3f'),
+                   ('rms_error_mm', 'rms e [mm]', '.3f'),
+                   ('max_constraint_error_mm', 'max g [mm]', '.3f'),
+                   ('fallbacks', 'fallbacks', 'd'),
+                   ('fallback_switches', 'chatter', 'd'))
+
+
+@dataclass(frozen=True)
+class LatencyCase:
+    """One row of the latency axis: control rate [Hz], plant, command delivery delayed."""
+
+    rate_hz: float
+    plant: str
+    command_delayed: bool
+    controller: str = 'qp'
+    config: str = 'controller.yaml'
+
+    def timing(self, seed: int = 0) -> PlantTiming:
+        """Return the plant timing of the row (joint states at the control rate)."""
+        T = 1.0 / self.rate_hz
+        return PlantTiming(
+            publish_rate_hz=self.rate_hz, latency_s=STATE_LATENCY_PERIODS * T,
+            jitter_s=STATE_JITTER_S,
+            command_latency_s=COMMAND_LATENCY_PERIODS * T if self.command_delayed else 0.0,
+            command_jitter_s=COMMAND_JITTER_S if self.command_delayed else 0.0, seed=seed)
+
+
+def latency_cases(controllers: Iterable[str] = ('qp',),
+                  configs: Iterable[str] = ('controller.yaml',),
+                  rates_hz: Iterable[float] = LATENCY_RATES_HZ,
+                  plants: Iterable[str] = LATENCY_PLANTS) -> list[LatencyCase]:
+    """Return the latency axis' rows in table order."""
+    return [LatencyCase(rate, plant, delayed, controller, config)
+            for config in configs for controller in controllers for rate in rates_hz
+            for delayed in (False, True) for plant in plants]
+
+
+def run_latency_axis(rows: list[LatencyCase], jobs: int = 1, seed: int = 0,
+                     progress: Callable[[int, int, dict], None] | None = None) -> list[dict]:
+    """
+    Run every row of the latency axis (on ``jobs`` Dask workers); rows in ``rows`` order.
+
+    Each row is its names, its timing and its report's summary. Every run's configuration
+    is checked before the first one starts; a run that raises raises `RunFailed`.
+    """
+    runs = []
+    for case in rows:
+        timing = case.timing(seed)
+        spec = load_spec({'config': case.config, 'rate_hz': case.rate_hz,
+                          'grid': {'controller': [case.controller]}, 'plants': [case.plant],
+                          'plant': {key: [getattr(timing, name)]
+                                    for key, name in TIMING_KEYS.items()},
+                          'seeds': [seed]})
+        runs.append(replace(expand(spec)[0], run=len(runs)))
+    engine = SerialEngine() if jobs <= 1 else DaskEngine(workers=min(jobs, len(runs)))
+    out: dict[int, dict] = {}
+    with engine:
+        for result in engine.run(runs):
+            case = rows[result.run]
+            if result.error is not None:
+                raise RunFailed(f'latency row {case} failed: {result.error}')
+            timing = case.timing(seed)
+            out[result.run] = {
+                'controller': case.controller, 'config': case.config, 'plant': case.plant,
+                'rate_hz': case.rate_hz, 'latency_ms': 1e3 * timing.latency_s,
+                'jitter_ms': 1e3 * timing.jitter_s,
+                'command_latency_ms': 1e3 * timing.command_latency_s,
+                'command_jitter_ms': 1e3 * timing.command_jitter_s, **result.summary}
+            if progress is not None:
+                progress(len(out), len(runs), out[result.run])
+    return [out[i] for i in range(len(runs))]
+
+
+def format_latency_table(rows: list[dict]) -> str:
+    """Return the latency axis' rows as a Markdown table."""
+    head = ['config', 'controller', 'rate [Hz]', 'plant', 'joint states late [ms]',
+            'commands late [ms]'] + [title for _, title, _ in LATENCY_COLUMNS]
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for row in rows:
+        cells = [row['config'], row['controller'], f'{row["rate_hz"]:g}', row['plant'],
+                 f'{row["latency_ms"]:g} + U(0, {row["jitter_ms"]:g})',
+                 (f'{row["command_latency_ms"]:g} + U(0, {row["command_jitter_ms"]:g})'
+                  if row['command_latency_ms'] or row['command_jitter_ms'] else '0')]
+        cells += [format(row[key], fmt) for key, _, fmt in LATENCY_COLUMNS]
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
 def format_table(rows: list[dict]) -> str:
     """Return the rows as a Markdown table."""
     head = ['config', 'controller', 'plant'] + [title for _, title, _ in COLUMNS]
@@ -110,6 +206,9 @@ def format_table(rows: list[dict]) -> str:
 
 def print_progress(done: int, total: int, row: dict) -> None:
     """One line per finished run on stderr."""
-    print(f'[{done}/{total}] {row["config"]} {row["controller"]} {row["plant"]}: '
+    where = (f' {row["rate_hz"]:g} Hz, commands {row["command_latency_ms"]:g} ms late'
+             if 'rate_hz' in row else '')
+    print(f'[{done}/{total}] {row["config"]} {row["controller"]} {row["plant"]}{where}: '
           f'max e {row["max_abs_error_mm"]:.3f} mm, max g '
-          f'{row["max_constraint_error_mm"]:.3f} mm', file=sys.stderr, flush=True)
+          f'{row["max_constraint_error_mm"]:.3f} mm, chatter {row["fallback_switches"]}',
+          file=sys.stderr, flush=True)
