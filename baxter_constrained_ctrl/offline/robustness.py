@@ -32,7 +32,7 @@ COLUMNS = (('max_abs_error_mm', 'max e [mm]', '.3f'),
            ('max_actual_constraint_velocity_mm_s', 'max n.v_C [mm/s]', '.3g'),
            ('speed_box_fraction', 'box', '.3f'),
            ('speed_box_fraction_after_settle', 'box>1s', '.3f'),
-           ('fallbacks', 'fallbacks', 'd'),
+           ('fallbacks', 'fallbacks', 'd'), ('fallback_switches', 'chatter', 'd'),
            ('W_M', 'W_M', '.4f'), ('W_C', 'W_C', '.2f'))
 
 
