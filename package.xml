@@ -23,6 +23,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>baxter_core_msgs</exec_depend>
   <exec_depend>baxter_constrained_ctrl_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

@@ -30,6 +30,7 @@ requirements = [
     'ros-jazzy-ament-index-python',
     'pin>=3.0',
     'osqp>=1.0',
+    'ruckig>=0.12',
     'numba',
     'numpy',
     'scipy',

@@ -28,7 +28,7 @@ SYSTEM_KEYS = {
     'python3-scipy', 'python3-yaml',
 }
 WORKSPACE_KEYS = {'baxter_core_msgs', 'baxter_constrained_ctrl_msgs'}
-PYPI_ONLY = {'osqp', 'mcap', 'mcap_ros2', 'viser', 'dask', 'distributed', 'pyarrow'}
+PYPI_ONLY = {'osqp', 'mcap', 'mcap_ros2', 'viser', 'dask', 'distributed', 'pyarrow', 'ruckig'}
 """Imports with no rosdep key (checked absent from rosdep/python.yaml): README names them."""
 IMPORT_KEYS = {
     'numpy': 'python3-numpy', 'numba': 'python3-numba', 'scipy': 'python3-scipy',
