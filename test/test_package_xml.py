@@ -17,7 +17,7 @@ import xml.etree.ElementTree as ElementTree
 
 ROOT = Path(__file__).resolve().parent.parent
 ROS_JAZZY = {
-    'ament_flake8', 'ament_index_python', 'ament_pep257', 'builtin_interfaces',
+    'action_msgs', 'ament_flake8', 'ament_index_python', 'ament_pep257', 'builtin_interfaces',
     'diagnostic_msgs', 'geometry_msgs', 'launch', 'launch_ros', 'pinocchio', 'rcl_interfaces',
     'rclpy', 'robot_state_publisher', 'rosgraph_msgs', 'sensor_msgs', 'std_msgs', 'std_srvs',
     'tf2_msgs', 'visualization_msgs',
