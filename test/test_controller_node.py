@@ -523,7 +523,7 @@ def test_the_production_housekeeping_halts_beside_another_commander(ros):
     executor.add_node(node)
     assert [(period, callback.__name__) for period, callback in node.housekeeping] == [
         (0.5, '_publish_markers'), (0.5, '_check_other_commanders'),
-        (0.5, '_check_joint_state_sources')]
+        (0.5, '_check_joint_state_sources'), (0.1, '_feedback')]
     tasks = QuietTasks(node.housekeeping)
     periods = []
 
