@@ -2,8 +2,9 @@
 ``baxter_ctrl``: the package's command line (also ``python -m baxter_constrained_ctrl``).
 
 Sub-commands: inspect, simulate, sweep, robustness, study, study-report, bench (and demo,
-analyze, replay where installed), export (a bag with /tf for Foxglove) and view (a run in
-the browser).
+analyze, replay where installed), export (a bag with /tf for Foxglove), view (a run in
+the browser), and the controller's task interface: send-path (a FollowToolPath goal) and
+teleop (``~/tool_velocity`` from the keyboard).
 Every error of the package is printed as one line ``baxter_ctrl: error: ...`` with exit
 status 2; nothing is printed as a traceback.
 """
@@ -24,7 +25,8 @@ from typing import Callable, Iterable
 import numpy as np
 
 from .errors import BaxterCtrlError, InvalidInput, shown
-from .interface import COMMAND_TYPES, PLANTS, SIMULATION_PLANTS, SYNCHRONOUS
+from .interface import (COMMAND_TYPES, CONTROLLER_NODE, PLANTS, SIMULATION_PLANTS,
+                        SYNCHRONOUS)
 from .outputs import check_output_directory, check_output_file
 from .params import (ControllerConfig, load_config, MOCK_SPECS, ParameterSpec,
                      parse_overrides, SPECS)
@@ -36,6 +38,8 @@ TIMING_OPTIONS = {'--publish-rate': 'publish_rate_hz', '--latency': 'latency_s',
 BENCH_RATE_HZ, BENCH_DURATION_S = 500.0, 20.0
 """bench --node's defaults: control rate [Hz] and measured time [s]."""
 MAX_BENCH_DURATION_S = 3600.0
+MAX_TELEOP_SPEED_M_S = 0.5
+"""teleop's largest speed [m/s] (the controller limits it further: servo_max_speed)."""
 
 
 def _config(args: argparse.Namespace) -> ControllerConfig:
@@ -196,12 +200,74 @@ def cmd_demo(args: argparse.Namespace) -> int:
         overrides['command_type'] = args.command_type
     duration = {} if args.duration is None else {'duration': args.duration}
     load_config(args.config, {**overrides, **duration})
+    goal = _path_goal(args.path, args) if args.path else None
     result = run_demo(args.config, args.duration, args.bag, overrides,
-                      mock_overrides={'plant': args.plant} if args.plant else None)
+                      mock_overrides={'plant': args.plant} if args.plant else None, goal=goal)
     print(_analysis_summary(result))
     ok = (result['max_abs_error_mm'] is not None and result['joint_limit_violations'] == 0
           and result['speed_limit_violations'] == 0)
+    if goal is not None:
+        print(_goal_summary(result['goal']))
+        ok = ok and result['goal']['code'] == 'SUCCESSFUL'
     return 0 if ok else 1
+
+
+def _path_goal(path: str, args: argparse.Namespace):
+    """Return the goal of the waypoints file ``path`` with the tolerances ``args`` give."""
+    from .nodes.send_path import goal_from_waypoints
+    from .params.waypoints import read_waypoints
+    table = read_waypoints(path)
+    tolerances = {name: getattr(args, option, None) or 0.0 for name, option in (
+        ('path_tolerance_m', 'path_tolerance'), ('goal_tolerance_m', 'goal_tolerance'),
+        ('goal_time_tolerance_s', 'goal_time_tolerance'))}
+    return goal_from_waypoints(table.times_s, table.offsets_m,
+                               relative=getattr(args, 'relative', True), **tolerances)
+
+
+def cmd_send_path(args: argparse.Namespace) -> int:
+    """Send a waypoints file as a FollowToolPath goal; print its result."""
+    from .nodes.send_path import send_path
+    check_output_file(args.json, '--json')
+    goal = _path_goal(args.file, args)
+    text = _text_output(args)
+    shown = []
+
+    def feedback(progress: float, error_mm: float) -> None:
+        shown.append(True)
+        _draw_bar('send-path', progress, f'{100 * progress:3.0f} %  |e| {error_mm:7.3f} mm')
+    try:
+        result = send_path(goal, args.node, feedback if sys.stderr.isatty() else None)
+    finally:
+        if shown:
+            sys.stderr.write('\n')
+    if not result['accepted']:
+        print(f"goal rejected: {result['reason']}", file=text)
+    else:
+        print(_goal_summary(result), file=text)
+    if args.json:
+        _write_json(result, args.json)
+    if result.get('interrupted'):
+        print('baxter_ctrl: interrupted; the goal was canceled', file=sys.stderr)
+        return 130
+    return 0 if result.get('code') == 'SUCCESSFUL' else 1
+
+
+def _goal_summary(r: dict) -> str:
+    if r.get('code') is None:
+        return f"goal canceled: {r['error_string']}"
+    why = f" ({r['error_string']})" if r['error_string'] else ''
+    return (f"{r['code']}{why}: max |e| {r['max_error_mm']:.3f} mm, rms {r['rms_error_mm']:.3f} "
+            f"mm, max |g| {r['max_constraint_error_mm']:.3f} mm, W_M = {r['W_M']:.4f}, "
+            f"W_C = {r['W_C']:.2f}, fallbacks {r['fallbacks']}")
+
+
+def cmd_teleop(args: argparse.Namespace) -> int:
+    """Drive the controller's ~/tool_velocity from the keyboard."""
+    from .nodes.teleop import run_teleop
+    if not 0 < args.step <= args.speed <= MAX_TELEOP_SPEED_M_S:
+        raise InvalidInput(f'expected 0 < --step <= --speed <= {MAX_TELEOP_SPEED_M_S:g} m/s, '
+                           f'got --step {args.step:g}, --speed {args.speed:g}')
+    return run_teleop(args.node, args.speed, args.step, MAX_TELEOP_SPEED_M_S)
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
@@ -354,16 +420,21 @@ def _plain_summary(summary: dict) -> str:
             f"step {st['median']:.3f}/{st['p99']:.3f}/{st['max']:.3f} ms (median/p99/max)")
 
 
+def _draw_bar(label: str, fraction: float, text: str) -> None:
+    """Draw ``label [####....] text`` over the line on stderr (``fraction`` in 0..1)."""
+    width = 30
+    filled = int(width * min(max(fraction, 0.0), 1.0))
+    sys.stderr.write(f'\r{label} [{"#" * filled}{"." * (width - filled)}] {text}')
+    sys.stderr.flush()
+
+
 def _progress_bar(label: str) -> Callable[[int, int], None]:
     def show(done: int, total: int) -> None:
         if done % 50 and done != total:
             return
-        width = 30
-        filled = int(width * done / total)
-        sys.stderr.write(f'\r{label} [{"#" * filled}{"." * (width - filled)}] {done}/{total}')
+        _draw_bar(label, done / total, f'{done}/{total}')
         if done == total:
             sys.stderr.write('\n')
-        sys.stderr.flush()
     return show
 
 
@@ -498,7 +569,35 @@ def build_parser() -> argparse.ArgumentParser:
                    "servo (default: the file's, else kinematic)")
     p.add_argument('--set', action='append', metavar='KEY=VALUE',
                    help='override one controller parameter (YAML value), repeatable')
+    p.add_argument('--path', metavar='FILE', help='instead of the built-in trajectory, send '
+                   'this waypoints file (offsets from the start) as a FollowToolPath goal')
     p.set_defaults(handler=cmd_demo)
+
+    p = sub.add_parser('send-path', help='a waypoints file as a FollowToolPath goal to the '
+                       'running controller; its result')
+    p.add_argument('file', metavar='FILE', help='waypoints, CSV or YAML rows of t, x, y, z '
+                   '[s, m] (doc/waypoints.md)')
+    p.add_argument('--relative', action='store_true', help='positions are offsets from '
+                   'where the path starts (default: in the base frame)')
+    p.add_argument('--path-tolerance', type=float, metavar='M', help="largest |e| on the "
+                   "way [m] (default: the node's path_tolerance; < 0: none)")
+    p.add_argument('--goal-tolerance', type=float, metavar='M', help="largest |e| at the end "
+                   "[m] (default: the node's goal_tolerance; < 0: none)")
+    p.add_argument('--goal-time-tolerance', type=float, metavar='S', help='time after the '
+                   "last point to come within it [s] (default: the node's)")
+    p.add_argument('--node', default=CONTROLLER_NODE, help='controller node name (default '
+                   f'{CONTROLLER_NODE})')
+    p.add_argument('--json', metavar='FILE', help="write the result as JSON ('-': stdout)")
+    p.set_defaults(handler=cmd_send_path)
+
+    p = sub.add_parser('teleop', help="the controller's ~/tool_velocity from the keyboard")
+    p.add_argument('--node', default=CONTROLLER_NODE, help='controller node name (default '
+                   f'{CONTROLLER_NODE})')
+    p.add_argument('--speed', type=float, default=0.01, metavar='M_S',
+                   help='speed of a key [m/s] (default 0.01)')
+    p.add_argument('--step', type=float, default=0.005, metavar='M_S',
+                   help='change of the speed by + and - [m/s] (default 0.005)')
+    p.set_defaults(handler=cmd_teleop)
 
     p = sub.add_parser('analyze', help='recompute and check a recorded run')
     p.add_argument('bag', metavar='BAG', help='rosbag2 directory')

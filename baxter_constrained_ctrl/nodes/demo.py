@@ -4,7 +4,9 @@
 What a launch file would do: start ``mock_baxter`` and ``controller_node`` (each its own
 process, the same parameter file), record every topic into a rosbag2 MCAP bag from this
 process, wait for the trajectory to finish, stop both with SIGINT (the controller sends
-a last zero command), and print the run's summary recomputed from the bag. DDS discovery
+a last zero command), and print the run's summary recomputed from the bag. Given a goal
+(``--path``), the demo sends it as a FollowToolPath goal instead of starting the built-in
+trajectory, once the controller hears the arm, and waits for its result. DDS discovery
 is kept on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST): the demo never needs
 the network.
 """
@@ -19,11 +21,13 @@ import time
 import yaml
 
 from .processes import NODES, start_node, stop_node
+from .send_path import PathSender
 from ..errors import BaxterCtrlError
 from ..factory import run_duration_s
 from ..interface import CONTROLLER_NODE, private_name, START_SERVICE
 from ..params import ControllerConfig, two_node_parameters
 from ..resources import config_path
+from ..task import ToolPathGoal
 
 STARTUP_TIMEOUT_S = 30.0
 DRAIN_S = 0.5
@@ -59,8 +63,13 @@ def _parameter_file(config_file: Path, duration_s: float | None,
 
 def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
              overrides: dict | None = None, log=print,
-             mock_overrides: dict | None = None) -> dict:
-    """Run the demo; return the analysis of its bag (raises `BaxterCtrlError` on failure)."""
+             mock_overrides: dict | None = None, goal: ToolPathGoal | None = None) -> dict:
+    """
+    Run the demo; return the analysis of its bag (raises `BaxterCtrlError` on failure).
+
+    With ``goal``, the analysis has the goal's result under ``'goal'``
+    (`send_path.result_summary`).
+    """
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env = dict(os.environ)
     import rclpy
@@ -86,6 +95,7 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     rclpy.init(args=ros_arguments([]), signal_handler_options=SignalHandlerOptions.NO)
     recorder = BagRecorder(writer, topics, config.joint_state_topic,
                            config.resolved_command_topic)
+    sender = None if goal is None else PathSender(recorder)
     executor = SingleThreadedExecutor()
     executor.add_node(recorder)
     spinner = threading.Thread(target=executor.spin, daemon=True)
@@ -96,7 +106,10 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
             children.append(start_node(name, params, env))
         log(f'demo: mock_baxter and controller_node started (pids '
             f'{", ".join(str(c.pid) for c in children)}); recording to {bag_path}')
-        restarts = _wait_until_done(recorder, children, duration, log)
+        if goal is None:
+            restarts = _wait_until_done(recorder, children, duration, log)
+        else:
+            restarts, goal_result = 0, _run_goal(recorder, sender, goal, children, log)
     finally:
         for child in reversed(children):
             stop_node(child)
@@ -110,6 +123,33 @@ def run_demo(config_file: str | None, duration_s: float | None, bag: str | None,
     result = analyze_bag(bag_path)
     result['bag'] = str(bag_path)
     result['restarts'] = restarts
+    if goal is not None:
+        result['goal'] = goal_result
+    return result
+
+
+def _run_goal(recorder, sender, goal: ToolPathGoal, children, log) -> dict:
+    """Send ``goal`` once the controller hears the arm; return its result (`PathSender.run`)."""
+    def check() -> None:
+        for child in children:
+            if child.poll() is not None:
+                raise BaxterCtrlError(f'a node exited early with status {child.returncode}')
+    deadline = time.monotonic() + STARTUP_TIMEOUT_S
+    while not (recorder.hears_everything() and sender.client.server_is_ready()):
+        check()
+        if time.monotonic() > deadline:
+            raise BaxterCtrlError(f'the controller was not ready within {STARTUP_TIMEOUT_S:g} '
+                                  f's: waiting for {recorder.waiting_for()}')
+        time.sleep(POLL_S)
+    log(f'demo: sending the path as a FollowToolPath goal ({len(goal.times_s)} points, '
+        f'{goal.times_s[-1]:g} s)')
+    result = sender.run(goal, check=check)
+    if result.get('interrupted'):
+        raise KeyboardInterrupt       # canceled: the demo ends as on Ctrl-C anywhere else
+    if not result['accepted']:
+        raise BaxterCtrlError(f"the controller rejected the goal: {result['reason']}")
+    log(f"demo: the goal ended {result['code']}")
+    time.sleep(DRAIN_S)                  # the last periods at rest, in the bag
     return result
 
 
