@@ -28,6 +28,8 @@ SERVICE_TIMEOUT_S = 5.0
 """How long to wait for ``~/start_servo`` and for its answer [s]."""
 ZERO_REPEATS = 3
 """Zero velocities published at the end (one lost message must not keep the arm moving)."""
+ZERO_ACK_TIMEOUT_S = 1.0
+"""How long the end waits for the subscribers to acknowledge the zeros [s]."""
 
 
 def _hang_up(signum, frame):
@@ -44,6 +46,7 @@ def run_teleop(controller: str = CONTROLLER_NODE, speed_m_s: float = 0.01,
                            'in a terminal')
     import rclpy
     from geometry_msgs.msg import TwistStamped
+    from rclpy.duration import Duration
     from rclpy.signals import SignalHandlerOptions
     from .lifecycle import ros_arguments
     rclpy.init(args=ros_arguments([]), signal_handler_options=SignalHandlerOptions.NO)
@@ -70,6 +73,8 @@ def run_teleop(controller: str = CONTROLLER_NODE, speed_m_s: float = 0.01,
         state.velocity_m_s[:] = 0.0
         for _ in range(ZERO_REPEATS):
             publish()
+        # delivered before the node goes: a writer destroyed at once may drop its last data
+        publisher.wait_for_all_acked(Duration(seconds=ZERO_ACK_TIMEOUT_S))
         print('\nteleop: stopped (zero velocity sent)', file=out, flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
