@@ -579,9 +579,9 @@ def build_parser() -> argparse.ArgumentParser:
                    '[s, m] (doc/waypoints.md)')
     p.add_argument('--relative', action='store_true', help='positions are offsets from '
                    'where the path starts (default: in the base frame)')
-    p.add_argument('--path-tolerance', type=float, metavar='M', help="largest |e| on the "
+    p.add_argument('--path-tolerance', type=float, metavar='M', help='largest |e| on the '
                    "way [m] (default: the node's path_tolerance; < 0: none)")
-    p.add_argument('--goal-tolerance', type=float, metavar='M', help="largest |e| at the end "
+    p.add_argument('--goal-tolerance', type=float, metavar='M', help='largest |e| at the end '
                    "[m] (default: the node's goal_tolerance; < 0: none)")
     p.add_argument('--goal-time-tolerance', type=float, metavar='S', help='time after the '
                    "last point to come within it [s] (default: the node's)")

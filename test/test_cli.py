@@ -357,7 +357,9 @@ def test_bench_node_refuses_a_duration_beyond_an_hour(capsys):
      'bagtools.analysis.analyze_bag'),
     (('sweep', '--json', '/nonexistent/x.json'), 'offline.pareto.sweep'),
     (('export', str(BAGS / 'demo_qp'), '--out', '/proc/x'), 'bagtools.export.export_bag'),
-], ids=['robustness', 'bench', 'bench --node', 'replay', 'analyze', 'sweep', 'export'])
+    (('send-path', 'path.csv', '--json', '/nonexistent/x.json'), 'nodes.send_path.send_path'),
+], ids=['robustness', 'bench', 'bench --node', 'replay', 'analyze', 'sweep', 'export',
+        'send-path'])
 def test_every_output_is_checked_before_the_work(capsys, monkeypatch, args, work):
     import importlib
     module, name = work.rsplit('.', 1)
@@ -385,11 +387,16 @@ def json_runs(tmp_path):
     }
 
 
+NEEDS_A_CONTROLLER = {'send-path'}
+"""Commands whose --json - test_send_path.py checks against a running controller."""
+
+
 def commands_with_json():
     sub = next(a for a in cli.build_parser()._actions
                if isinstance(a, cli.argparse._SubParsersAction))
     return sorted(name for name, parser in sub.choices.items()
-                  if any('--json' in a.option_strings for a in parser._actions))
+                  if any('--json' in a.option_strings for a in parser._actions)
+                  and name not in NEEDS_A_CONTROLLER)
 
 
 def test_every_command_with_json_is_checked_below(tmp_path):

@@ -376,3 +376,17 @@ def test_the_demo_s_nodes_die_with_it_even_by_sigkill(tmp_path):
     record_row('demo killed with SIGKILL', 1, 'both nodes exit (parent-death signal), '
                'the bag readable', f'both nodes exited; {len(states)} joint states read '
                'back from the killed recording')
+
+
+def test_demo_path_sends_the_file_as_a_goal_instead_of_the_figure_8(tmp_path):
+    path = tmp_path / 'path.csv'
+    path.write_text('t,x,y,z\n0,0,0,0\n1.5,0,0,0.005\n3,0,0,0.01\n')
+    bag = tmp_path / 'bag'
+    done = subprocess.run([*DEMO, '--path', str(path), '--bag', str(bag)], capture_output=True,
+                          text=True, timeout=180, env=dict(os.environ))
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
+    assert 'demo: sending the path as a FollowToolPath goal (2 points, 3 s)' in done.stdout
+    assert done.stdout.strip().splitlines()[-1].startswith('SUCCESSFUL'), done.stdout[-2000:]
+    parameters = yaml.safe_load((bag / 'parameters.yaml').read_text())
+    assert parameters['controller_node']['ros__parameters']['autostart'] is False
+    assert analyze_bag(bag)['duration_s'] < 10.0            # the goal's run, not the 40 s one

@@ -26,7 +26,7 @@ TIMEOUT_S = 20.0
 
 
 class Terminal:
-    """A tmux session running one shell command, on a server of its own."""
+    """A tmux pane running one shell command, on a tmux server of its own."""
 
     def __init__(self, command: str, directory: Path) -> None:
         self.socket, self.session = f'teleop-test-{uuid.uuid4().hex[:8]}', 'teleop'

@@ -1,7 +1,7 @@
-"""
+r"""
 Keys from a terminal in raw mode, and what ``baxter_ctrl teleop`` does with each.
 
-`raw_terminal` puts a TTY in raw mode (output still turns ``\\n`` into a new line) and
+`raw_terminal` puts a TTY in raw mode (output still turns ``\n`` into a new line) and
 restores it on exit, whatever ends the block. `decode` turns the bytes read into key names
 (arrows and page up/down by their ANSI escape sequences, normal and application cursor
 mode). `TeleopState` is the velocity they set: an arrow or page key sets the velocity
@@ -74,7 +74,7 @@ class TeleopState:
     step_m_s: float
     max_speed_m_s: float
     velocity_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    quit: bool = False
+    done: bool = False                 # quit was pressed
 
     def press(self, key: str) -> None:
         """Apply one key (`decode`'s names)."""
@@ -91,7 +91,7 @@ class TeleopState:
             self.speed_m_s = speed
         elif key == 'quit':
             self.velocity_m_s = np.zeros(3)
-            self.quit = True
+            self.done = True
 
     def status(self) -> str:
         """Return the status line: the velocity sent and the speed of a key [m/s]."""
@@ -102,7 +102,7 @@ class TeleopState:
 
 @contextmanager
 def raw_terminal(fd: int) -> Iterator[None]:
-    """Put the terminal ``fd`` in raw mode (``\\n`` still a new line); restore it on exit."""
+    r"""Put the terminal ``fd`` in raw mode (``\n`` still a new line); restore it on exit."""
     saved = termios.tcgetattr(fd)
     try:
         tty.setraw(fd)

@@ -64,7 +64,7 @@ def goal_from_waypoints(times_s: np.ndarray, positions_m: np.ndarray, *, relativ
     if len(early):
         row = int(early[0]) + (len(times_s) - len(times)) + 1
         raise InvalidInput(
-            f'waypoint {row} has t = {times[early[0]]:g} s: a goal\'s times must be > 0 (a first '
+            f"waypoint {row} has t = {times[early[0]]:g} s: a goal's times must be > 0 (a first "
             'row t = 0 at offset 0 is dropped only with --relative, where the path starts '
             'anyway)')
     if not len(times):

@@ -104,7 +104,7 @@ def _loop(fd: int, state: TeleopState, publish, out: TextIO) -> None:
     due = time.monotonic()
     pending = b''
     shown = ''
-    while not state.quit:
+    while not state.done:
         ready, _, _ = select.select([fd], [], [], max(due - time.monotonic(), 0.0))
         if ready:
             data = os.read(fd, 64)
