@@ -66,7 +66,7 @@ def _shares(direction: np.ndarray) -> np.ndarray:
     top = size.max()
     if top <= 0.0:
         return np.full(3, 1.0 / np.sqrt(3.0))
-    size = np.maximum(size, FLOOR * top)
+    size = np.maximum(size / top, FLOOR)      # scaled first: no underflow of a tiny one
     return size / np.linalg.norm(size)
 
 
