@@ -104,7 +104,7 @@ def test_each_invalid_goal_is_rejected_with_its_reason_and_nothing_moves(
     node, probe, client = tracked
     handle = client.send(goal(points, frame=frame))
     assert not handle.accepted
-    assert reason in node.tasks.refused
+    assert reason in node.tasks.refused, node.tasks.refused
     probe.spin(0.2, probe.publish)
     assert not probe.moving_since(0) and node.loop.mode == 'idle'
 

@@ -12,7 +12,9 @@ joint-state rate and tracks only while ``/robot/state`` says the robot is enable
 (sensor_msgs/JointState: one named value per metric), ``/diagnostics``,
 ``/robot_description`` (std_msgs/String, the URDF, transient local, once) and ``~/markers``
 (visualization_msgs/MarkerArray: plane, C, tool, paths; 2 Hz, markers.py). Services
-``~/start`` and ``~/stop`` (std_srvs/Trigger). The logic is `ControlLoop`'s; `CommandPort`,
+``~/start`` and ``~/stop`` (std_srvs/Trigger); the tasks given at run time (the
+FollowToolPath action, streamed targets, ``~/start_servo``) are `TaskServer`'s
+(task_server.py). The logic is `ControlLoop`'s; `CommandPort`,
 `BaxterInterface` and `Diagnostics` carry the command, Baxter's own topics and the status;
 `main` runs the periods on the node's own clock (`spin_periodic`), the callbacks between.
 """
@@ -118,7 +120,6 @@ class ControllerNode(StartupParameters, Node):
         self.create_service(Trigger, STOP_SERVICE, self._on_stop)
         self.housekeeping.append((COMMANDER_CHECK_PERIOD_S, self._check_other_commanders))
         self.housekeeping.append((COMMANDER_CHECK_PERIOD_S, self._check_joint_state_sources))
-        self.tasks = TaskServer(self)
         self.period_s = 1.0 / config.rate_hz
         self._timer_origin = time.monotonic()
         self._periods = 0
@@ -131,6 +132,8 @@ class ControllerNode(StartupParameters, Node):
         with preparing_kernels(self.get_logger()):   # compiled or loaded, and how long
             self.loop.warm_up()
         self._check_budget(config)
+        # the task interfaces once the node can serve them: a goal sent earlier would wait
+        self.tasks = TaskServer(self)
         # the overruns of periods on the node's own grid (main()); on an rclpy timer of the
         # caller's executor the node does not own its timing
         self.overload = None if own_timer else OverloadMonitor(self.period_s)

@@ -118,6 +118,7 @@ class PathSender:
         self.client = ActionClient(node, FollowToolPath, self.action)
         self._status_name = f'{controller}: constrained controller'
         self.refused: str | None = None     # the last goal_refused heard (None: none yet)
+        self.refusals = 0                   # goals_refused: how many the node rejected
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, 10)
 
     def _on_diagnostics(self, msg) -> None:
@@ -125,6 +126,7 @@ class PathSender:
             if status.name == self._status_name:
                 values = {v.key: v.value for v in status.values}
                 self.refused = values.get('goal_refused', '')
+                self.refusals = int(values.get('goals_refused', '0') or 0)
 
     def wait_for_server(self, timeout_s: float = SERVER_TIMEOUT_S) -> None:
         """Return once the action server is there and serving; else `BaxterCtrlError`."""
@@ -153,14 +155,14 @@ class PathSender:
                 f = msg.feedback
                 on_feedback(f.progress, 1e3 * float(np.linalg.norm(
                     (f.error.x, f.error.y, f.error.z))))
-        before = self.refused
+        before = self.refusals
         answer = self.client.send_goal_async(goal_msg(goal), feedback_callback=feedback)
         if not _poll_until(answer.done, ANSWER_TIMEOUT_S, check):
             raise BaxterCtrlError(f'{self.action} did not answer the goal within '
                                   f'{ANSWER_TIMEOUT_S:g} s')
         handle = answer.result()
         if not handle.accepted:
-            _poll_until(lambda: self.refused and self.refused != before, REFUSAL_WAIT_S)
+            _poll_until(lambda: self.refusals > before, REFUSAL_WAIT_S)
             return {'accepted': False, 'reason': self.refused or 'the controller did not say '
                     'why (no goal_refused on /diagnostics)'}
         result = handle.get_result_async()

@@ -3,9 +3,10 @@ The controller's run-time task interfaces: the FollowToolPath action and streame
 
 ``~/follow_tool_path`` (baxter_constrained_ctrl_msgs/action/FollowToolPath): a goal is
 checked before it is accepted (`ControlLoop.goal_refusal`); a rejected one's reason goes
-to the log and ``/diagnostics`` (key ``goal_refused``). An accepted goal runs until its
-result (`runtime.tasks`): feedback at ``feedback_rate_hz``, published between periods;
-cancel brings the desired point to rest within ``stop_time``. ``~/tool_target``
+to the log and ``/diagnostics`` (key ``goal_refused``; ``goals_refused`` counts them).
+An accepted goal runs until its result (`runtime.tasks`): feedback at
+``feedback_rate_hz``, published between periods; cancel brings the desired point to rest
+within ``stop_time``. ``~/tool_target``
 (geometry_msgs/PointStamped) and ``~/tool_velocity`` (geometry_msgs/TwistStamped, linear
 part; a non-zero angular part is refused) stream a target to the servo filter once
 ``~/start_servo`` (std_srvs/Trigger) was called, or with ``servo_autostart``. Every
@@ -81,13 +82,14 @@ class TaskServer:
         tasks = self.loop.tasks
         return {'task': str(tasks.source or ''),
                 'goal': '' if tasks.goal is None else tasks.goal.goal_id,
-                'goal_refused': self.refused}
+                'goal_refused': self.refused, 'goals_refused': str(self.refusals)}
 
     def __init__(self, node) -> None:
         self.node = node
         self.loop = node.loop
         self._pending: dict[str, tuple[object, Future]] = {}   # by goal id (hex)
         self.refused = ''                  # the last rejected goal's reason (diagnostics)
+        self.refusals = 0                  # how many goals were rejected
         self._warned: set[str] = set()
         self._last_output = None
         self.server = ActionServer(
@@ -106,6 +108,7 @@ class TaskServer:
         if refusal is None:
             return GoalResponse.ACCEPT
         self.refused = f'{refusal[0].name}: {refusal[1]}'
+        self.refusals += 1
         self.node.get_logger().warning(f'FollowToolPath goal rejected: {self.refused}')
         return GoalResponse.REJECT
 

@@ -30,7 +30,8 @@ from ..factory import (build_constrained_arm, build_controller, build_trajectory
                        constraint_plane, gains_of, off_plane_refusal, warm_up)
 from ..model.chain_constraint import ConstraintAnchor
 from ..params import ControllerConfig
-from ..task import check_goal, GoalCode, GoalResult, GoalStatistics, TaskPath, ToolPathGoal
+from ..task import (check_goal_form, check_goal_speed, GoalCode, GoalResult, GoalStatistics,
+                    TaskPath, ToolPathGoal)
 from ..trajectory import Hold, Sample, Trajectory
 
 IDLE, TRACKING, PAUSED, DONE = Mode.IDLE, Mode.TRACKING, Mode.PAUSED, Mode.DONE
@@ -176,7 +177,15 @@ class ControlLoop:
         return None
 
     def goal_refusal(self, goal: ToolPathGoal, now_s: float) -> tuple[GoalCode, str] | None:
-        """Return why ``goal`` may not begin now (code, reason), or None (no side effect)."""
+        """
+        Return why ``goal`` may not begin now (code, reason), or None (no side effect).
+
+        A malformed goal is invalid whatever the robot's state; then the robot must be
+        ready; then the path from the desired point now must respect ``max_tool_speed``.
+        """
+        why = check_goal_form(goal)
+        if why:
+            return GoalCode.INVALID_GOAL, why
         why = self._task_refusal(now_s)
         if why:
             return GoalCode.ROBOT_NOT_READY, why
@@ -184,7 +193,7 @@ class ControlLoop:
             state = self._desired_state(now_s)
         except SingularConfiguration as exc:
             return GoalCode.ROBOT_NOT_READY, f'cannot start: {exc}'
-        why = check_goal(goal, state, self.config.max_tool_speed)
+        why = check_goal_speed(goal, state, self.config.max_tool_speed)
         return (GoalCode.INVALID_GOAL, why) if why else None
 
     def cancel(self, goal_id, now_s: float) -> bool:

@@ -75,7 +75,12 @@ def tolerance(asked: float, default: float) -> float:
 
 
 def check_goal(goal: ToolPathGoal, start: Sample, max_tool_speed_m_s: float) -> str:
-    """Return why ``goal`` may not run from ``start``, or '' (shapes, values, speed, frame)."""
+    """Return why ``goal`` may not run from ``start``, or '' (its form, then its speed)."""
+    return check_goal_form(goal) or check_goal_speed(goal, start, max_tool_speed_m_s)
+
+
+def check_goal_form(goal: ToolPathGoal) -> str:
+    """Return why ``goal`` is malformed, or '': points, frame, values, times, tolerances."""
     times, positions, velocities = goal.times_s, goal.positions_m, goal.velocities_m_s
     n = len(times)
     if n == 0:
@@ -109,6 +114,11 @@ def check_goal(goal: ToolPathGoal, start: Sample, max_tool_speed_m_s: float) -> 
             return f'{name} is not finite'
     if goal.goal_time_tolerance_s < 0.0:
         return 'goal_time_tolerance must be >= 0'
+    return ''
+
+
+def check_goal_speed(goal: ToolPathGoal, start: Sample, max_tool_speed_m_s: float) -> str:
+    """Return why the path of (well-formed) ``goal`` from ``start`` is too fast, or ''."""
     speed, piece = goal.tool_path(start).peak_speed()
     if speed > max_tool_speed_m_s:
         where = 'to point 0' if piece == 0 else f'between points {piece - 1} and {piece}'
@@ -165,5 +175,5 @@ class GoalResult:
     statistics: GoalStatistics
 
 
-__all__ = ['check_goal', 'GoalCode', 'GoalResult', 'GoalStatistics', 'MAX_POINTS',
-           'tolerance', 'ToolPathGoal']
+__all__ = ['check_goal', 'check_goal_form', 'check_goal_speed', 'GoalCode', 'GoalResult',
+           'GoalStatistics', 'MAX_POINTS', 'tolerance', 'ToolPathGoal']
