@@ -25,6 +25,7 @@ from baxter_constrained_ctrl.errors import BagError, BaxterCtrlError
 from baxter_constrained_ctrl.nodes.demo import (_parameter_file, _wait_until_done, run_demo,
                                                 START_RETRIES)
 from baxter_constrained_ctrl.resources import config_path
+from baxter_constrained_ctrl.task import ToolPathGoal
 from helpers import record_row, wait_until
 from mcap.reader import make_reader
 import numpy as np
@@ -390,3 +391,27 @@ def test_demo_path_sends_the_file_as_a_goal_instead_of_the_figure_8(tmp_path):
     parameters = yaml.safe_load((bag / 'parameters.yaml').read_text())
     assert parameters['controller_node']['ros__parameters']['autostart'] is False
     assert analyze_bag(bag)['duration_s'] < 10.0            # the goal's run, not the 40 s one
+
+
+SQUARE = ToolPathGoal(np.array([5.0, 10.0, 15.0, 20.0]),
+                      np.array([[0, -0.05, 0], [0, -0.05, 0.05], [0, 0, 0.05], [0, 0, 0]]),
+                      np.full((4, 3), np.nan), relative=True)
+"""A 5 cm square in the y-z plane over 20 s, its corners relative to where the tool is."""
+
+
+@pytest.mark.parametrize('plant', ['kinematic', 'dynamic'])
+def test_a_square_goal_over_dds_succeeds_and_the_bag_agrees_with_its_result(tmp_path, plant):
+    # mock_baxter (its own process, its own clock) as the arm; the result against the
+    # recorded joint states, recomputed by analyze
+    result = run_demo(None, None, str(tmp_path / 'bag'), {'qp_time_limit': 0.0},
+                      log=lambda line: None, mock_overrides={'plant': plant}, goal=SQUARE)
+    goal = result['goal']
+    assert goal['code'] == 'SUCCESSFUL', goal
+    assert result['max_abs_error_after_settle_mm'] <= 1.5
+    # C on its start plane; on the dynamic arm the QP's first half second (its self-motion
+    # starting against the servo lag) has reached 0.101 mm
+    assert result['max_constraint_error_mm'] <= (0.1 if plant == 'kinematic' else 0.15)
+    (record,) = result['goals']
+    assert record['error_code'] == 0 and record['periods'] > 1900
+    assert record['agreement'] <= 0.01, record                    # every figure within 1 %
+    assert goal['max_error_mm'] == pytest.approx(record['result']['max_error_mm'])
