@@ -162,3 +162,23 @@ def test_start_is_explicit_refused_over_the_trajectory_and_preempts_a_goal():
     assert loop.start(0.03) == ''                     # preempts the goal
     (result,) = loop.tasks.take_finished()
     assert result.code is GoalCode.ABORTED and '~/start' in result.message
+
+
+def test_a_goal_pauses_with_stale_input_and_resumes_on_its_path_to_success():
+    loop = ControlLoop(load_config(None, {'controller': 'closed_form', 'autostart': False}))
+    q, T = np.array(THETA0, dtype=float), 0.01
+    path = goal([2.0], [[0, -0.01, 0.0]])
+    modes, results = [], []
+    for k in range(500):
+        now = k * T
+        if not 100 <= k < 130:                            # 0.3 s without joint states
+            loop.on_joint_state(loop.joints, q, int(round(now * 1e9)), now)
+        if k == 10:
+            assert loop.follow('a', path, now) is None
+        out = loop.step(now)
+        q = q + out.theta_dot * T                        # the arm executes the command
+        modes.append(str(out.mode))
+        results.extend(loop.tasks.take_finished())
+    assert 'paused' in modes[100:131] and modes[140] == 'tracking'
+    assert [r.code for r in results] == [GoalCode.SUCCESSFUL]
+    assert loop.supervisor.paused_total_s > 0.2        # its clock stood still meanwhile
