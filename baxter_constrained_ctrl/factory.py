@@ -67,7 +67,8 @@ def qp_settings(config: ControllerConfig, live: bool = False) -> QPSettings:
         self_motion_speed=config.self_motion_speed, self_motion_ramp_s=config.self_motion_ramp,
         time_limit_s=config.qp_time_limit * config.dt_s if live else 0.0,
         error_time_constant_s=config.error_time_constant,
-        goal_tolerance_m=config.goal_tolerance, rest_speed_m_s=config.rest_speed)
+        goal_tolerance_m=config.goal_tolerance, rest_speed_m_s=config.rest_speed,
+        fallback_hold_s=config.qp_fallback_hold)
 
 
 def constraint_plane(config: ControllerConfig, system: ConstrainedArm,

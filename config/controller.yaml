@@ -17,6 +17,7 @@ controller_node:
     goal_tolerance: 0.0001          # at rest the tool settles within this of the target [m]
     rest_speed: 0.002               # QP: below this desired speed (17) narrows [m/s]; 0 = off
     qp_time_limit: 0.25             # live node: OSQP time per solve, share of T; 0 = none
+    qp_fallback_hold: 0.2           # QP: after a failure the fallback goes on this long [s]
     scaling: normalized             # normalized | raw
     wc_damping: 0.01                # mu of w_C^mu (QP objective only) [m]
     constrained_jacobian: paper     # paper | nullspace

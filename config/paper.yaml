@@ -14,6 +14,7 @@ controller_node:
     max_joint_acceleration: 0.0     # no limit on the change of a command, as in the paper
     error_time_constant: 0.0        # the paper's one-period error bound (17)
     rest_speed: 0.0                 # the band delta also at rest (doc/converge_at_rest.md)
+    qp_fallback_hold: 0.0           # a failed QP falls back for that period only (section 6)
     trajectory: figure8
     figure8_amplitude: [0.015, 0.066, 0.030]
     figure8_period: 40.0

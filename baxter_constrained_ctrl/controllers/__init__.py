@@ -2,8 +2,9 @@
 
 from .base import Command, Controller, Gains, Status
 from .closed_form import ClosedFormController
+from .fallback_hold import FallbackHold
 from .limits import JointLimits
 from .qp import QPController, QPSettings
 
-__all__ = ['ClosedFormController', 'Command', 'Controller', 'Gains', 'JointLimits',
-           'QPController', 'QPSettings', 'Status']
+__all__ = ['ClosedFormController', 'Command', 'Controller', 'FallbackHold', 'Gains',
+           'JointLimits', 'QPController', 'QPSettings', 'Status']

@@ -28,6 +28,7 @@ import scipy.sparse as sp
 from .base import Command, Gains, objective_scales, singular_halt
 from .closed_form import ClosedFormController, fallback_command
 from .constraint_feedback import constraint_correction
+from .fallback_hold import FallbackHold
 from .limits import JointLimits
 from .osqp_solver import INFINITY, PeriodicQP
 from ..model._kernels import qp_period
@@ -51,6 +52,7 @@ class QPSettings:
     error_time_constant_s: float = 0.0     # (17) as a contraction of the error; 0 = paper
     goal_tolerance_m: float = 1e-4     # |e| at rest within this (doc/converge_at_rest.md) [m]
     rest_speed_m_s: float = 0.0        # |p_d'| below which (17) narrows; 0 = never (paper)
+    fallback_hold_s: float = 0.0       # the fallback kept after a failure; 0 = one period
 
 
 REST_BAND_SHARE = 0.5 / np.sqrt(3.0)
@@ -102,6 +104,7 @@ class QPController:
         self.fallbacks = 0
         self.cold_restarts = 0             # periods that needed a second, cold-started solve
         self.time_limit_s = settings.time_limit_s
+        self.hold = FallbackHold(settings.fallback_hold_s, dt_s)
         self._setup(settings.qp_lambda, settings.qp_rho, settings.max_iter, settings.eps)
 
     def _setup(self, qp_lambda: float, qp_rho: float, max_iter: int, eps: float) -> None:
@@ -145,6 +148,7 @@ class QPController:
         """Track ``trajectory``; with ``normalized`` scaling fix ``s_M, s_C`` from this pose."""
         self.trajectory = trajectory
         self.fallback.start(evaluation, trajectory)
+        self.hold.reset()
         # a new run: the last run's solution is no guide (OSQP failed to converge from it
         # after a restart at another pose)
         self.solver.warm_start(x=np.zeros(self.nz + 3), y=np.zeros(self._l.size))
@@ -236,6 +240,10 @@ class QPController:
             self.cold_restarts += 1
         if not result.solved:
             return self._fallback(evaluation, t, f'OSQP: {result.status}', previous)
+        if not self.hold.use_solution():
+            # after a failure the fallback goes on until the QP has solved a while
+            # (FallbackHold): no alternation period by period
+            return self._fallback(evaluation, t, self.hold.reason(), previous, failed=False)
         z = result.x[:nz]
         theta_dot = np.empty(n)
         theta_dot[:k] = N @ z[:k - m]
@@ -287,7 +295,9 @@ class QPController:
         return max(self.qp_lambda, float(g_z) / max(v_sm, MIN_SELF_MOTION_SPEED))
 
     def _fallback(self, evaluation: Evaluation, t: float, reason: str,
-                  previous: np.ndarray | None) -> Command:
+                  previous: np.ndarray | None, failed: bool = True) -> Command:
+        if failed:
+            self.hold.failed()
         self.fallbacks += 1
         self.fallback.gains = self.gains
         return fallback_command(self.fallback, evaluation, t, reason, previous)
