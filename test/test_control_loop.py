@@ -7,12 +7,15 @@ figure-8s) never sends an unsafe command; those tests record a row of doc/reliab
 reliability table each (`campaign` fixture).
 """
 
+from baxter_constrained_ctrl.controllers.osqp_solver import Solution
 from baxter_constrained_ctrl.errors import SingularConfiguration
 from baxter_constrained_ctrl.factory import build_constrained_arm, build_controller, \
     build_trajectory
 from baxter_constrained_ctrl.model.kinematics import ArmModel
 from baxter_constrained_ctrl.offline.closed_loop import PlantTiming, simulate_plant
 from baxter_constrained_ctrl.params import load_config
+from baxter_constrained_ctrl.report import fallback_switches
+from baxter_constrained_ctrl.resources import config_path
 from baxter_constrained_ctrl.runtime.control_loop import ControlLoop, FaultName, Mode
 from baxter_constrained_ctrl.runtime.mock_arm import MockArm
 from baxter_constrained_ctrl.runtime.prediction import CommandHistory, predict
@@ -316,6 +319,89 @@ def test_solver_trouble_falls_back_and_is_reported(campaign):
              f'{max(np.abs(o.theta_dot).max() for o in log):.2f} rad/s, error < 5 mm')
     campaign('trajectory that outruns the speed box (0.3 m at 1 s period)', len(fast_log),
              'speeds within limits', 'speed box held (slack absorbs the error bound)')
+
+
+class FailingSolver:
+    """The QP's solver, out of time in every period the driver marks ``failing``."""
+
+    def __init__(self, solver):
+        self.solver, self.failing = solver, False
+
+    def warm_start(self, x, y):
+        self.solver.warm_start(x, y)
+
+    def solve(self, *args, **kwargs):
+        if self.failing:
+            return Solution(False, 'run time limit reached', np.zeros(1), True)
+        return self.solver.solve(*args, **kwargs)
+
+
+def run_with_time_outs(config, seconds, fails, stall=(0.0, 0.0)):
+    """
+    Run the QP loop against a MockArm, its solves out of time where ``fails(period)``.
+
+    No joint state reaches the loop for ``stall`` (from, to) [s]. Return the chatter
+    (`fallback_switches` over the tracked periods), the largest change of the command
+    between tracked periods in a row [rad/s] and the largest tool error of the measured
+    states after the first second [mm].
+    """
+    loop = ControlLoop(config)
+    double = FailingSolver(loop.controller.solver)
+    loop.controller.solver = double
+    mock = MockArm(loop.system.arm, np.array(THETA0))
+    fell_back, errors, largest, previous = [], [], 0.0, None
+    for i in range(int(seconds * 1000)):
+        now = i * 0.001
+        if i % 10 == 0:
+            if not stall[0] <= now < stall[1]:
+                loop.on_joint_state(ARM, mock.q.tolist(), int(now * 1e9), now)
+            double.failing = fails(i // 10)
+            before = loop.fallbacks
+            out = loop.step(now)
+            mock.command(out.theta_dot, now)
+            if out.metrics:
+                fell_back.append(loop.fallbacks > before)
+                if previous is not None:
+                    largest = max(largest, float(np.abs(out.theta_dot - previous).max()))
+                if now >= 1.0:
+                    errors.append(out.metrics['error_norm_mm'])
+            previous = out.theta_dot if out.metrics else None    # a halt stops at once
+        mock.integrate(now, 0.001)
+    assert loop.mode is Mode.TRACKING
+    return fallback_switches(fell_back), largest, max(errors)
+
+
+def test_intermittent_qp_time_outs_do_not_make_the_command_chatter():
+    # out of time every third period: without the hold (paper.yaml) every one of them is
+    # two switches and the command jumps by up to 1.04 rad/s; with it the fallback goes
+    # on (a QP that keeps failing never solves 20 periods in a row): one switch
+    config = load_config(None, {'controller': 'qp', 'duration': 4.0})
+    a_T = config.max_joint_acceleration * config.dt_s
+    switches, largest, error_mm = run_with_time_outs(config, 4.0, lambda k: k % 3 == 2)
+    assert switches == 1
+    assert largest <= a_T * (1 + 1e-9)
+    assert error_mm < 1.8                          # sqrt(3) delta, the band's corner
+    paper = load_config(config_path('paper'), {'duration': 4.0})
+    switches, largest, _ = run_with_time_outs(paper, 4.0, lambda k: k % 3 == 2)
+    assert switches > 200 and largest > 0.5        # what the hold removes
+    # seeded random time-outs in 30 % of the periods: the same
+    rare = np.random.default_rng(1).random(400) < 0.3
+    switches, largest, error_mm = run_with_time_outs(config, 4.0, lambda k: rare[k])
+    assert switches <= 3 and largest <= a_T * (1 + 1e-9) and error_mm < 1.8
+
+
+def test_after_a_300_ms_stall_time_outs_give_one_fallback_episode():
+    # no joint state for 300 ms (the loop pauses, then resumes on fresh states), then the
+    # QP out of time every other period for 0.3 s: one fallback episode, not 30 switches
+    config = load_config(None, {'controller': 'qp', 'duration': 4.0})
+    a_T = config.max_joint_acceleration * config.dt_s
+    hold = int(round(config.qp_fallback_hold / config.dt_s))
+
+    def fails(k):
+        return 230 <= k < 260 and k % 2 == 0
+    switches, largest, error_mm = run_with_time_outs(config, 4.0, fails, stall=(2.0, 2.3))
+    assert switches == 2                           # one episode of 29 + hold periods
+    assert hold == 20 and largest <= a_T * (1 + 1e-9) and error_mm < 1.8
 
 
 def test_every_command_is_finite_within_limits_and_keeps_the_constraint(campaign):

@@ -9,6 +9,8 @@ every feasible direction that could lower ``1/2 lambda |theta_dot|^2 - T g . the
 """
 
 from baxter_constrained_ctrl.controllers.base import Gains, Status
+from baxter_constrained_ctrl.controllers.fallback_hold import FallbackHold
+from baxter_constrained_ctrl.controllers.osqp_solver import Solution
 from baxter_constrained_ctrl.controllers.qp import ANGLE_MARGIN_RAD
 from baxter_constrained_ctrl.factory import (
     build_constrained_arm, build_controller, build_trajectory)
@@ -29,6 +31,19 @@ def weighted_indices(q, alpha, s_M, s_C):
     """Return ``alpha w_M / s_M + (1 - alpha) w_C^mu / s_C`` at ``q`` (from the URDF)."""
     return (alpha * REFERENCE.w_M(q) / s_M
             + (1.0 - alpha) * REFERENCE.w_C_damped(q, PAPER.wc_damping) / s_C)
+
+
+class FixedSolution:
+    """A solver that returns ``solution`` whatever it is asked."""
+
+    def __init__(self, solution):
+        self.solution = solution
+
+    def warm_start(self, x, y):
+        pass
+
+    def solve(self, *args, **kwargs):
+        return self.solution
 
 
 def started(config, q0=THETA0):
@@ -170,6 +185,39 @@ def test_out_of_time_the_period_falls_back_at_once_and_keeps_the_constraint():
     assert live.fallbacks == 1 and live.cold_restarts == 0       # no second solve
     assert np.abs(evaluation.constraint_jacobian @ timed_out.theta_dot).max() < 1e-12
     assert np.abs(timed_out.theta_dot).max() <= config.qp_speed_limit + 1e-12
+
+
+def test_after_a_time_out_the_fallback_holds_until_the_qp_has_solved_the_hold():
+    # qp_fallback_hold 3 T: a failure, then the fallback through three solved periods
+    # (a failure among them starts the count again), then the QP's own command
+    config = load_config(None, {'qp_fallback_hold': 0.03})
+    system, controller = started(config)
+    solver = controller.solver
+    out_of_time = Solution(False, 'run time limit reached', np.zeros(1), True)
+    evaluation = system.evaluate(THETA0 + 1e-4, True)
+    pattern = [True, False, False, True, False, False, False, False]   # True: out of time
+    statuses, details, previous = [], [], None
+    for i, fails in enumerate(pattern):
+        controller.solver = FixedSolution(out_of_time) if fails else solver
+        command = controller.compute(evaluation, 0.01 * i, previous)
+        statuses.append(command.status is Status.FALLBACK)
+        details.append(command.detail)
+        previous = command.theta_dot
+    assert statuses == [True, True, True, True, True, True, True, False]
+    assert 'held after a QP failure: solved 1 of 3' in details[1]
+    assert 'held after a QP failure: solved 3 of 3' in details[6]
+    assert controller.fallbacks == 7
+    controller.start(evaluation, controller.trajectory)       # a new run forgets it
+    assert controller.compute(evaluation, 0.0).status is not Status.FALLBACK
+
+
+def test_the_paper_falls_back_for_the_failed_period_only():
+    assert PAPER.qp_fallback_hold == 0.0
+    hold = FallbackHold(PAPER.qp_fallback_hold, PAPER.dt_s)
+    hold.failed()
+    assert hold.use_solution()
+    hold = FallbackHold(0.2, 0.002)                 # seconds: 100 periods at 500 Hz
+    assert hold.periods == 100
 
 
 def test_the_live_loop_builds_a_time_limited_qp_and_offline_runs_do_not():
