@@ -66,7 +66,7 @@ def test_paper_yaml_keeps_the_papers_method():
     config = load_config(config_path('paper'))
     assert config.max_joint_acceleration == 0.0 and config.error_time_constant == 0.0
     assert config.constraint_anchor == 'body' and config.self_motion_speed == 0.0
-    assert config.rest_speed == 0.0
+    assert config.rest_speed == 0.0 and config.qp_fallback_hold == 0.0
 
 
 def test_file_problems_name_the_file(tmp_path):
