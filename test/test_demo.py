@@ -407,7 +407,11 @@ def test_a_square_goal_over_dds_succeeds_and_the_bag_agrees_with_its_result(tmp_
                       log=lambda line: None, mock_overrides={'plant': plant}, goal=SQUARE)
     goal = result['goal']
     assert goal['code'] == 'SUCCESSFUL', goal
-    assert result['max_abs_error_after_settle_mm'] <= 1.5
+    # judged where the controller ran on time: a machine that starved it of joint states
+    # for joint_state_timeout paused the task (it resumes on its path, a little off)
+    paused_s = max(dict(zip(m.name, m.position))['paused_s'] for _, m, _ in read_bag(
+        tmp_path / 'bag', ['/controller_node/metrics']))
+    assert result['max_abs_error_after_settle_mm'] <= (1.5 if paused_s == 0.0 else 3.0)
     # C on its start plane; on the dynamic arm the QP's first half second (its self-motion
     # starting against the servo lag) has reached 0.101 mm
     assert result['max_constraint_error_mm'] <= (0.1 if plant == 'kinematic' else 0.15)

@@ -64,7 +64,7 @@ class Tasks:
         self.goal: ActiveGoal | None = None
         self.finished: list[GoalResult] = []
         self.switches: list[str] = []  # what replaced what, for the log (taken by the node)
-        self._last_t: float | None = None
+        self._last_now: float | None = None    # the clock [s] of the last period seen
         self._last_input_s = -math.inf
         self._servo_moving = False     # a target stream that the time-out would stop
         self._interval: float | None = None    # the velocity stream's interval [s]
@@ -72,7 +72,7 @@ class Tasks:
     # --- beginnings ------------------------------------------------------------------
     def begin_run(self, path: TaskPath, source: Source) -> None:
         """Follow ``path`` from the start of a run (tracking from idle), as ``source``."""
-        self.path, self.source, self._last_t = path, source, None
+        self.path, self.source, self._last_now = path, source, None
         self._servo_moving = False
 
     def follow(self, goal_id, goal: ToolPathGoal, t: float, config) -> None:
@@ -154,8 +154,9 @@ class Tasks:
 
         ``stamp_ns``: the header stamp of the joint state measured (a bag finds it again).
         """
-        dt = config.dt_s if self._last_t is None else max(t - self._last_t, 0.0)
-        self._last_t = t
+        # dt on the node's clock: a pause (the arm at rest) counts, as in a bag's stamps
+        dt = config.dt_s if self._last_now is None else max(now_s - self._last_now, 0.0)
+        self._last_now = now_s
         if self.source is Source.SERVO and self._servo_moving and \
                 now_s - self._last_input_s > config.servo_timeout:
             limits = servo_limits(config)     # the stream stopped: to rest, and hold

@@ -5,7 +5,8 @@ A tool-path goal: what it asks, the checks before it runs, and what it reports a
 not run ('' if it may); `GoalStatistics` gathers, period by period, what the result
 reports: the largest and root-mean-square tool error ``|e|`` [m], the largest constraint
 error ``max |g|`` [m], the paper's indices ``W_M = sum w_M dt`` and ``W_C = sum w_C dt``
-over the goal, and the QP fallbacks.
+over the goal (``dt`` [s] between its periods on the node's clock: a pause, the arm at
+rest, counts), and the QP fallbacks.
 """
 
 from __future__ import annotations
