@@ -129,25 +129,25 @@ def test_the_keys_set_the_velocity_axis_by_axis_and_q_restores_the_terminal(tele
     wait_until(lambda: len(listener.heard) >= count + 25, 5.0, '50 Hz', listener.spin)
     assert listener.last() == pytest.approx((0.02, 0.0, 0.0))  # held: no key release
     terminal.keys('q')
+    ended_with_zero(terminal, listener, directory)
+    assert 'teleop: stopped (zero velocity sent)' in terminal.screen()
+
+
+def ended_with_zero(terminal, listener, directory):
+    """Wait for teleop's end: status 0, the terminal as before, a zero velocity last."""
     wait_until(lambda: (directory / 'after').is_file(), 10.0,
                lambda: f'teleop to end; the screen:\n{terminal.screen()}', listener.spin)
     assert (directory / 'status').read_text().strip() == '0'
     assert (directory / 'after').read_text() == (directory / 'before').read_text()
     wait_until(lambda: listener.last() == (0.0, 0.0, 0.0), 3.0, 'the zero velocity',
                listener.spin)                      # sent (and acknowledged) before the end
-    assert 'teleop: stopped (zero velocity sent)' in terminal.screen()
 
 
 def test_ctrl_c_sends_zero_and_ends_it_with_status_0(teleop):
     terminal, listener, directory = teleop
     pressed(terminal, listener, 'PageUp', (0.0, 0.0, 0.02))
     terminal.keys('C-c')
-    wait_until(lambda: (directory / 'after').is_file(), 10.0,
-               lambda: f'teleop to end; the screen:\n{terminal.screen()}', listener.spin)
-    assert (directory / 'status').read_text().strip() == '0'
-    assert (directory / 'after').read_text() == (directory / 'before').read_text()
-    wait_until(lambda: listener.last() == (0.0, 0.0, 0.0), 3.0, 'the zero velocity',
-               listener.spin)                      # sent (and acknowledged) before the end
+    ended_with_zero(terminal, listener, directory)
 
 
 def test_teleop_refuses_to_start_without_a_terminal():
