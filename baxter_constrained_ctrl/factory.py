@@ -68,6 +68,7 @@ def qp_settings(config: ControllerConfig, live: bool = False) -> QPSettings:
         time_limit_s=config.qp_time_limit * config.dt_s if live else 0.0,
         error_time_constant_s=config.error_time_constant,
         goal_tolerance_m=config.goal_tolerance, rest_speed_m_s=config.rest_speed,
+        rest_lookahead_s=config.rest_lookahead,
         fallback_hold_s=config.qp_fallback_hold)
 
 

@@ -4,7 +4,8 @@ Coming to rest (doc/converge_at_rest.md): the tool settles within ``goal_toleran
 A short waypoints path that ends at rest and holds its last point, run in the offline
 closed loop with each controller against the kinematic and the dynamic plant. Every
 error is computed from the states the plant reached, not from the commands. While the
-desired point moves, the run is the paper's band's run, period for period.
+desired point moves (until ``rest_lookahead`` before its end), the run is the paper's
+band's run, period for period.
 """
 
 from baxter_constrained_ctrl.offline.closed_loop import simulate_plant
@@ -47,9 +48,9 @@ def test_the_tool_settles_within_the_goal_tolerance_within_one_second_of_rest(
     settled = t >= END_S + 1.0
     assert settled.sum() >= 40
     assert e[settled].max() <= config.goal_tolerance
-    # while the desired point moves (until the period that predicts its end) nothing
-    # changes; the constraint error stays as with the paper's band
-    moving = t < END_S - 1.5 * config.dt_s
+    # while the desired point moves (until the period that sees its end, rest_lookahead
+    # ahead) nothing changes; the constraint error stays as with the paper's band
+    moving = t < END_S - config.rest_lookahead - 1.5 * config.dt_s
     assert [r.q.tolist() for r, m in zip(report.records, moving) if m] == \
         [r.q.tolist() for r, m in zip(paper_band.records, moving) if m]
     assert report.max_constraint_error_mm <= paper_band.max_constraint_error_mm * 1.1 + 0.01

@@ -110,8 +110,9 @@ def test_cancel_comes_to_rest_within_stop_time_along_the_path_and_holds(controll
     rest = t > canceled + 0.5 + 0.02                     # stop_time + 2 periods
     assert np.ptp(p_d[rest], axis=0).max() == 0.0        # the desired point holds
     tool_speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
-    # the tool: at rest with the desired point (the QP closes its error band after it,
-    # with its error time constant), and within the goal tolerance of it
+    # the tool comes to rest with the desired point (the QP's band narrows rest_lookahead
+    # before it), and within the goal tolerance of it
+    assert tool_speed[rest[1:]].max() < 1e-3                  # < 1 mm/s
     assert tool_speed[t[1:] > canceled + 1.0].max() < 1e-4
     assert np.linalg.norm(p[-1] - p_d[-1]) <= 1e-4
     commands = np.array([r.theta_dot for r in records])

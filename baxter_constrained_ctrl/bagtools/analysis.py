@@ -465,7 +465,7 @@ FORMAT_1_DEFAULTS = {'constraint_anchor': 'body', 'self_motion_speed': 0.0,
                      'self_motion_ramp': 0.0, 'command_latency': 0.0,
                      'max_joint_acceleration': 0.0, 'error_time_constant': 0.0}
 """How a run of a format-1 bag whose parameters.yaml lacks these keys ran."""
-ADDED_SINCE_FORMAT_2 = {'rest_speed': 0.0, 'qp_fallback_hold': 0.0}
+ADDED_SINCE_FORMAT_2 = {'rest_speed': 0.0, 'rest_lookahead': 0.0, 'qp_fallback_hold': 0.0}
 """How a run of any bag whose parameters.yaml lacks these keys ran (added after format 2)."""
 
 

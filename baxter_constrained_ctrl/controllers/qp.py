@@ -52,6 +52,7 @@ class QPSettings:
     error_time_constant_s: float = 0.0     # (17) as a contraction of the error; 0 = paper
     goal_tolerance_m: float = 1e-4     # |e| at rest within this (doc/converge_at_rest.md) [m]
     rest_speed_m_s: float = 0.0        # |p_d'| below which (17) narrows; 0 = never (paper)
+    rest_lookahead_s: float = 0.0      # ... or |p_d'| that much later, if smaller [s]
     fallback_hold_s: float = 0.0       # the fallback kept after a failure; 0 = one period
 
 
@@ -179,7 +180,7 @@ class QPController:
         N = evaluation.N
         p_next, p_dot_next = self.trajectory.sample(t + T)
         d = p_next - evaluation.tool_position_m
-        delta = self.error_band(p_dot_next)
+        delta = self.error_band(p_dot_next, t + T)
         g = self.objective_gradient(evaluation)
         lam = self._regularisation(N, g, t)
         theta_dot_p = constraint_correction(evaluation, self.constraint_kp)
@@ -253,25 +254,33 @@ class QPController:
         # OSQP meets the box to its tolerance; one uniform factor makes it exact.
         return self.limits.limit(theta_dot, q, T, previous=previous)
 
-    def error_band(self, p_dot_d: np.ndarray) -> float:
+    def error_band(self, p_dot_d: np.ndarray, t_s: float | None = None) -> float:
         r"""
         Return the period's band ``delta_eff`` of (17) [m] for the desired velocity [m/s].
 
         .. math::
-            \delta_{eff} = \delta_r + (\delta - \delta_r) \min(1, \|\dot p_d\| / v_r),
-            \quad \delta_r = \min(\delta, \epsilon_g / (2 \sqrt 3))
+            \delta_{eff} = \delta_r + (\delta - \delta_r) \min(1, v / v_r),
+            \quad \delta_r = \min(\delta, \epsilon_g / (2 \sqrt 3)),
+            \quad v = \min(\|\dot p_d(t)\|, \|\dot p_d(t + t_L)\|)
 
-        with ``v_r`` the ``rest_speed`` and ``epsilon_g`` the ``goal_tolerance``: the
-        paper's ``delta`` while the desired point moves at ``v_r`` or faster, narrowing
-        linearly to a band whose corner lies at half the goal tolerance as it comes to
-        rest (doc/converge_at_rest.md). ``v_r = 0``: ``delta`` always (the paper's).
+        with ``v_r`` the ``rest_speed``, ``epsilon_g`` the ``goal_tolerance`` and ``t_L``
+        the ``rest_lookahead`` (``t_s`` = ``t``, the instant of ``p_dot_d``; None: no
+        look-ahead): the paper's ``delta`` while the desired point moves at ``v_r`` or
+        faster, narrowing linearly to a band whose corner lies at half the goal tolerance
+        as it comes to rest, ``t_L`` ahead of it (doc/converge_at_rest.md). ``v_r = 0``:
+        ``delta`` always (the paper's).
         """
         delta = self.gains.delta_m
         v_r = self.settings.rest_speed_m_s
         if v_r <= 0.0:
             return delta
         rest = min(delta, REST_BAND_SHARE * self.settings.goal_tolerance_m)
-        moving = min(1.0, float(np.linalg.norm(p_dot_d)) / v_r)
+        speed = float(np.linalg.norm(p_dot_d))
+        lookahead = self.settings.rest_lookahead_s
+        if t_s is not None and lookahead > 0.0:
+            later = self.trajectory.sample(t_s + lookahead).velocity_m_s
+            speed = min(speed, float(np.linalg.norm(later)))
+        moving = min(1.0, speed / v_r)
         return rest + (delta - rest) * moving
 
     def _regularisation(self, N: np.ndarray, g: np.ndarray, t: float) -> float:

@@ -61,6 +61,9 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('rest_speed', 0.002, 'QP: below this desired tool speed the error bound (17) narrows '
        'linearly from delta to goal_tolerance / (2 sqrt 3) per axis, reached at rest '
        "[m/s]; 0 = never, the paper's band (doc/converge_at_rest.md)", lo=0.0, hi=1.0),
+    _S('rest_lookahead', 0.2, 'QP: the band narrows already when the desired point will be '
+       'at rest this much later (a stop, a path end), so the tool comes to rest with it, '
+       'not an error time constant after it [s]; 0 = the speed now only', lo=0.0, hi=5.0),
     _S('qp_time_limit', 0.25, 'OSQP run-time limit of one solve in the live node, as a '
        'share of the period T (at most two solves a period); 0 = none. Offline runs have '
        'none: they stay reproducible', lo=0.0, hi=1.0),
