@@ -192,3 +192,7 @@ def test_a_velocity_stream_moves_the_tool_by_its_integral(tracked):
                      stream)
     moved = tool(probe.arm_q()) - start
     assert abs(moved[2] - 0.04) < 2e-3 and np.linalg.norm(moved[:2]) < 1e-3
+    # the stream stopped a second ago (> servo_timeout + the stop profile): at rest
+    rest = tool(probe.arm_q())
+    probe.spin(0.3, probe.publish)
+    assert np.linalg.norm(tool(probe.arm_q()) - rest) < 1e-4
