@@ -191,12 +191,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
         result = bench_node(args.config, args.rate or BENCH_RATE_HZ,
                             args.duration or BENCH_DURATION_S,
                             controller=args.controller or 'qp', rt=args.rt,
+                            goal=bool(args.goal),
                             log=lambda line: print(line, file=text, flush=True))
         print(format_node_bench(result), file=text)
         if args.json:
             _write_json(result, args.json)
         return 0
-    _refuse_given(args, ('--rate', '--duration', '--controller', '--rt'),
+    _refuse_given(args, ('--rate', '--duration', '--controller', '--rt', '--goal'),
                   'to bench --node only (the offline bench times every controller)')
     from .offline.bench import bench_controllers, bench_evaluation, format_bench
     from .factory import build_constrained_arm
@@ -590,6 +591,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "the config's thread_priority or 40; the mock as its section says, "
                    'normal by default) or all on the normal scheduler (--no-rt); default: '
                    "the config's")
+    p.add_argument('--goal', action='store_true', default=None, help='--node: a '
+                   'FollowToolPath goal over the second half; the step with it and without')
     _add_config_options(p)
     p.set_defaults(handler=cmd_bench)
 

@@ -6,10 +6,14 @@ by default) as separate processes, lets the controller track for ``duration`` se
 reads its per-period metrics from DDS: how often a period starts late by more than 10 %
 of the period, the time from the start of a period to the publication of its command, the
 step, the largest gap between two published commands, and the age of the joint state each
-command was computed from. Beside the nodes, over the same seconds, a bare deadline
-sleeper (`runtime.floor`, in the controller's scheduling class) measures the machine's
-floor: what the same schedule gets on this machine, and how long a fixed computation the
-size of the controller's median step takes on it (`floor.FixedWork`).
+command was computed from. Before the nodes start, the same step of the same
+configuration is timed in this process without ROS (`offline.step_timing`), back-to-back
+and paced to the rate, in the controller's scheduling class. After they stop, with
+nothing of the benchmark beside it, a bare deadline sleeper (`runtime.floor`, in the
+controller's scheduling class) measures the machine's floor: what the same schedule gets
+on this machine, and how long a fixed computation the size of the controller's median
+step takes on it (`floor.FixedWork`). With ``goal``, a FollowToolPath goal runs over the
+second half of the measurement (`bench_goal`), and the step is reported for both halves.
 """
 
 from __future__ import annotations
@@ -27,11 +31,13 @@ import time
 import numpy as np
 import yaml
 
+from .bench_goal import circle_goal, goal_summary, GoalRun
 from .processes import NODES, start_node, stop_node
 from ..errors import BaxterCtrlError
 from ..interface import CONTROLLER_NODE, Metric, METRICS_TOPIC, MOCK_NODE, private_name
 from ..offline.live_timing import (arrival_gaps, first_periods, floor_summary,
-                                   format_node_bench, METRIC_KEYS, summarize)
+                                   format_node_bench, METRIC_KEYS, stats, summarize)
+from ..offline.step_timing import offline_steps
 from ..params import load_config, SPECS, two_node_parameters
 from ..resources import config_path
 from ..runtime import floor
@@ -41,7 +47,9 @@ __all__ = ['bench_node', 'format_node_bench']
 RSS_EVERY_S = 1.0
 """The controller's resident memory is read this often during the measurement."""
 WARM_UP_PERIODS = 100
-"""Tracking periods before the measurement; their median step sizes the floor's work."""
+"""Tracking periods before the measurement."""
+FLOOR_MAX_S = 10.0
+"""The floor runs as long as the measurement, at most this long [s]."""
 
 
 class _Columns:
@@ -102,14 +110,14 @@ def _start_floor(rate_hz: float, duration_s: float, controller: dict,
 
 def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
                duration_s: float = 20.0, mock_rate_hz: float = 500.0, log=print, *,
-               controller: str = 'qp', rt: bool | None = None) -> dict:
+               controller: str = 'qp', rt: bool | None = None, goal: bool = False) -> dict:
     """
     Run the timing benchmark; return the statistics (milliseconds, shares).
 
     ``rt`` True gives the controller and the floor SCHED_FIFO (the file's
     ``thread_priority``, or the default where it is 0) and leaves the mock as its section
     says (the normal scheduler by default); False puts all three on the normal scheduler;
-    None keeps the file's.
+    None keeps the file's. ``goal``: a FollowToolPath goal over the second half.
     """
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     import rclpy
@@ -122,6 +130,9 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
     config_file = Path(config_file) if config_file else config_path('controller')
     document, values = _parameter_document(config_file, controller, rate_hz, duration_s,
                                            mock_rate_hz, rt)
+    config = load_config(None, values)
+    log(f'bench --node: timing the {controller} step at {rate_hz:g} Hz offline')
+    offline = offline_steps(config, int(values['thread_priority']))
     metrics, arrivals = _Columns(), array('d')
     with tempfile.TemporaryDirectory() as tmp:
         params = Path(tmp) / 'bench.yaml'
@@ -131,7 +142,7 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
         node = rclpy.create_node('baxter_ctrl_bench')
         node.create_subscription(JointState, private_name(METRICS_TOPIC), metrics.add, 1000)
         node.create_subscription(command_message(values['command_type']),
-                                 load_config(None, values).resolved_command_topic,
+                                 config.resolved_command_topic,
                                  lambda _: arrivals.append(time.monotonic()), 1000, raw=True)
         executor = EventsExecutor(context=node.context)      # a tenth of the Python one
         executor.add_node(node)
@@ -142,7 +153,7 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
                 executor.spin_once(timeout_sec=0.05)
         spinner = threading.Thread(target=serve, daemon=True)
         spinner.start()
-        children, floor = [], None
+        children, floor, goal_run = [], None, None
         try:
             children += [start_node(name, params, dict(os.environ)) for name in NODES]
             pid = children[NODES.index(CONTROLLER_NODE)].pid
@@ -151,23 +162,36 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
                 time.sleep(0.05)
             if metrics.count < WARM_UP_PERIODS:
                 raise BaxterCtrlError('the controller never started tracking')
-            # the floor does, each period, the work of the controller's median step
-            work_ms = float(np.median(metrics.columns(0, metrics.count)[Metric.STEP_TIME_MS]))
             log(f'bench --node: {controller} tracking at {rate_hz:g} Hz, measuring '
-                f'{duration_s:g} s')
-            floor = _start_floor(rate_hz, duration_s, values, work_ms)
+                f'{duration_s:g} s{", a goal over the second half" if goal else ""}')
+            if goal:
+                goal_run = GoalRun(node.context, lambda: metrics.count)
+                goal_run.send_at(time.monotonic() + 0.5 * duration_s,
+                                 circle_goal(0.4 * duration_s))
             first, first_arrival = metrics.count, len(arrivals)
-            ours = [os.getpid(), floor.pid] + [child.pid for child in children]
+            ours = [os.getpid()] + [child.pid for child in children]
             rss_start, faults_start, cpu_start = _rss_mb(pid), _faults(pid), _cpu(ours)
             rss = [rss_start] + _watch_rss(pid, duration_s)
             last, last_arrival = metrics.count, len(arrivals)
             faults_end, cpu_end = _faults(pid), _cpu(ours)
             scheduling = {'controller': _policy(pid),
                           'mock': _policy(children[NODES.index(MOCK_NODE)].pid)}
-            floor_out, _ = floor.communicate(timeout=duration_s + 30.0)
+            if goal_run is not None:
+                goal_run.close()
+            for child in reversed(children):
+                stop_node(child)
+            children = []
+            # the floor in a run of its own, doing each period the controller's median step
+            work_ms = float(np.median(metrics.columns(first, last)[Metric.STEP_TIME_MS]))
+            floor_s = min(duration_s, FLOOR_MAX_S)
+            log(f'bench --node: the machine floor, {floor_s:g} s with nothing beside it')
+            floor = _start_floor(rate_hz, floor_s, values, work_ms)
+            floor_out, _ = floor.communicate(timeout=floor_s + 30.0)
         finally:
             if floor is not None and floor.poll() is None:
                 floor.kill()
+            if goal_run is not None:
+                goal_run.close(timeout_s=0.0)
             for child in reversed(children):
                 stop_node(child)
             stop.set()
@@ -175,9 +199,18 @@ def bench_node(config_file: str | None = None, rate_hz: float = 500.0,
             executor.shutdown()
             node.destroy_node()
             rclpy.try_shutdown()
-    return _result(metrics, first, last, np.frombuffer(arrivals, dtype=float)[
+    result = _result(metrics, first, last, np.frombuffer(arrivals, dtype=float)[
         first_arrival:last_arrival], floor_out, rate_hz, duration_s, controller,
         scheduling, rss, (faults_start, faults_end), (cpu_start, cpu_end))
+    result['offline'] = offline
+    result['live_over_offline_step'] = (result['step_time']['median']
+                                        / max(offline['step']['median'], 1e-9))
+    result['live_over_paced_step'] = (result['step_time']['median']
+                                      / max(offline['step_paced']['median'], 1e-9))
+    if goal_run is not None:
+        result['goal'] = goal_summary(
+            metrics.columns(first, last)[Metric.STEP_TIME_MS], first, last, goal_run)
+    return result
 
 
 def _result(metrics: _Columns, first: int, last: int, arrivals: np.ndarray, floor_out: str,

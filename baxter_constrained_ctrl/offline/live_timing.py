@@ -1,8 +1,8 @@
 """
 The statistics of ``bench --node``, without ROS.
 
-The controller's per-period metrics, the command gaps, and the machine's floor measured
-beside them.
+The controller's per-period metrics, the command gaps, the same step timed offline, and
+the machine's floor measured in a run of its own.
 
 `summarize` reads the columns of ``~/metrics`` the benchmark keeps (`METRIC_KEYS`); the
 gap between two published commands is taken from the controller's own clock: a period's
@@ -82,6 +82,10 @@ def floor_summary(floor: dict) -> dict:
     if floor.get('work_ms'):
         summary['work'] = stats(np.asarray(floor['work_ms'], dtype=float))
         summary['work_target_ms'] = float(floor['work_target_ms'])
+        # the same computation paced against back-to-back (its calibration): the machine's
+        # own slowdown of work done once a period
+        summary['work_paced_over_calibrated'] = summary['work']['median'] / max(
+            summary['work_target_ms'], 1e-9)
     return summary
 
 
@@ -153,15 +157,23 @@ def format_node_bench(r: dict) -> str:
         f"periods starting late by > 10 % of the period: {r['late_share'] * 100:.2f} %"]
     if 'floor' in r:
         f = r['floor']
-        lines.append('machine floor (bare deadline sleeper beside it): late '
+        lines.append('machine floor (bare deadline sleeper, run alone): late '
                      f"{f['late_share'] * 100:.2f} % ({f['skipped']} skipped), lateness p99 "
                      f"{f['lateness']['p99']:.3f} ms, max {f['lateness']['max']:.3f} ms")
     lines += [line('period lateness', r['period_lateness']),
               line('period start -> publish', r['period_start_to_publish']),
               line('joint state age', r['joint_state_age']),
-              line('step (evaluation + solve)', r['step_time'])]
+              line('step (ControlLoop.step)', r['step_time'])]
+    if 'offline' in r:                           # the same step, same config, no ROS
+        lines += [line('step offline, back-to-back', r['offline']['step']),
+                  line('step offline, paced', r['offline']['step_paced']),
+                  f"step median live / offline: {r['live_over_offline_step']:.2f}x "
+                  f"back-to-back, {r['live_over_paced_step']:.2f}x paced to the rate"]
     if 'work' in r.get('floor', {}):             # the same work, fixed, in the floor
-        lines.append(line('floor: as much fixed work', r['floor']['work']))
+        f = r['floor']
+        lines += [line('floor: as much fixed work', f['work']),
+                  f"floor's fixed work paced / back-to-back (calibrated to "
+                  f"{f['work_target_ms']:.3f} ms): {f['work_paced_over_calibrated']:.2f}x"]
     lines += [line('period busy (all of it)', r['period_busy']),
               line('gap between commands', r['command_gap'])]
     if 'fallbacks' in r:
@@ -177,6 +189,14 @@ def format_node_bench(r: dict) -> str:
         a = r['command_arrival_gap']
         lines.append(f"as received by the bench: {a['received']} commands, largest gap "
                      f"{a['max']:.3f} ms = {a['max_periods']:.2f} periods")
+    if 'goal' in r:
+        g = r['goal']
+        if 'goal_periods' in g:
+            lines += [line(f"step, built-in path ({g['path_periods']})", g['path_step']),
+                      line(f"step, goal active ({g['goal_periods']})", g['goal_step']),
+                      f"step median goal / path: {g['goal_over_path_step']:.2f}x"]
+        result = g.get('result') or {}
+        lines.append(f"goal: {result.get('code', 'no result')} {g.get('error', '')}".rstrip())
     if 'first_periods' in r:
         p = r['first_periods']
         lines.append(f"first {p['periods']} tracking periods: first step {p['first_step_ms']:.3f}"
