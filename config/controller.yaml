@@ -55,6 +55,7 @@ controller_node:
     executor: events                # events | single_threaded (see README, timing)
     thread_priority: 40             # SCHED_FIFO of the control thread; 0 = off (README)
     lock_memory: false              # mlockall (README, real-time scheduling)
+    poll_idle: false                # idle CPUs poll: /dev/cpu_dma_latency 0 (doc/performance.md)
     cpu_affinity: ''                # CPUs of the control thread, e.g. '1'; '' = any
     step_budget: 0.5                # the step's p99 must fit this share of T at start
     allow_overload: false           # ... or the node refuses to start

@@ -149,3 +149,18 @@ def test_the_floor_runs_as_a_bare_script_of_the_standard_library():
     assert len(result['work_ms']) == len(result['lateness_ms'])
     assert all(ms > 0.0 for ms in result['work_ms']) and result['work_target_ms'] == 0.1
     assert result['refused'] == []
+
+
+def test_poll_idle_holds_a_zero_latency_request_open_or_says_why_not(tmp_path, monkeypatch):
+    from baxter_constrained_ctrl.runtime import realtime
+    request = tmp_path / 'cpu_dma_latency'
+    request.write_bytes(b'')
+    monkeypatch.setattr(realtime, 'CPU_DMA_LATENCY', str(request))
+    monkeypatch.setattr(realtime, '_held_latency', [])
+    assert realtime.poll_idle_cpus() == ''
+    assert request.read_bytes() == b'\x00\x00\x00\x00'      # 0 us, held while open
+    assert len(realtime._held_latency) == 1 and not realtime._held_latency[0].closed
+    realtime._held_latency[0].close()
+    monkeypatch.setattr(realtime, '_held_latency', [])
+    monkeypatch.setattr(realtime, 'CPU_DMA_LATENCY', str(tmp_path / 'no' / 'such'))
+    assert realtime.poll_idle_cpus().startswith(f"{tmp_path / 'no' / 'such'} refused (")

@@ -105,6 +105,8 @@ def _start_floor(rate_hz: float, duration_s: float, controller: dict,
         command.append('--lock-memory')
     if controller['cpu_affinity']:
         command += ['--cpu-affinity', controller['cpu_affinity']]
+    if controller['poll_idle']:
+        command.append('--poll-idle')
     return subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
 
 

@@ -37,20 +37,21 @@ def serving(node: Node, name: str) -> Iterator[Executor]:
 
 def configure_realtime(node: Node, values: Mapping[str, Any]) -> list[str]:
     """
-    Apply ``thread_priority``, ``lock_memory``, ``cpu_affinity`` of ``values`` to this thread.
+    Apply ``thread_priority``, ``lock_memory``, ``cpu_affinity``, ``poll_idle`` of ``values``.
 
     Logs what took effect, or one warning naming what was refused and how to grant it;
     never raises (the node runs on without). Returns what was refused.
     """
     priority, lock = int(values['thread_priority']), bool(values['lock_memory'])
-    cpus = str(values['cpu_affinity'])
-    refused = apply_realtime(priority, lock, cpus)
+    cpus, poll = str(values['cpu_affinity']), bool(values.get('poll_idle', False))
+    refused = apply_realtime(priority, lock, cpus, poll_idle=poll)
     if refused:
         node.get_logger().warning(refusal_warning(refused))
     elif priority or lock or cpus:
         node.get_logger().info(
             f"real-time: {f'SCHED_FIFO priority {priority}' if priority else 'normal scheduler'}"
-            f"{', memory locked' if lock else ''}{f', CPUs {cpus}' if cpus else ''}")
+            f"{', memory locked' if lock else ''}{f', CPUs {cpus}' if cpus else ''}"
+            f"{', idle CPUs polling' if poll else ''}")
     return refused
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..params import ControllerConfig
 from ..runtime.control_loop import ControlLoop
-from ..runtime.realtime import reduce_timer_slack, set_thread_priority
+from ..runtime.realtime import poll_idle_cpus, reduce_timer_slack, set_thread_priority
 from ..stats import distribution
 
 WARM_UP_PERIODS = 50
@@ -74,7 +74,8 @@ def offline_steps(config: ControllerConfig, priority: int) -> dict:
     Time the node's step of ``config`` in this process (`loop_step_times`); stats [ms].
 
     Back-to-back and paced to the rate, on a thread of ``priority`` (SCHED_FIFO; 0: the
-    normal scheduler) as the controller's.
+    normal scheduler) as the controller's; with ``poll_idle`` in ``config``, idle CPUs
+    poll from now on, for the rest of the process (`poll_idle_cpus`), as the node's do.
     """
     periods = max(int(OFFLINE_S * config.rate_hz), OFFLINE_MIN_PERIODS)
     result = {}
@@ -82,6 +83,8 @@ def offline_steps(config: ControllerConfig, priority: int) -> dict:
     def run() -> None:
         if priority:
             set_thread_priority(priority)        # a refusal leaves it normal, as the node
+        if config.values.get('poll_idle'):
+            poll_idle_cpus()
         result['step'] = distribution(loop_step_times(config, periods), 1e3)
         result['step_paced'] = distribution(loop_step_times(config, periods, paced=True), 1e3)
     thread = threading.Thread(target=run)

@@ -149,6 +149,10 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('lock_memory', False, 'mlockall(MCL_CURRENT | MCL_FUTURE): no page of the process is '
        'paged out or faulted in during a period (as ros2_control lock_memory); refused '
        'without permission: one warning'),
+    _S('poll_idle', False, 'hold /dev/cpu_dma_latency at 0 while the node runs (as '
+       'cyclictest does): idle CPUs poll instead of halting, so that on a virtual machine '
+       'a period does not begin on a core the host gave to other work (doc/performance.md); '
+       'every CPU of the machine polls when idle; refused without permission: one warning'),
     _S('cpu_affinity', '', "CPUs the control thread may run on, e.g. '1' or '0,2-3' "
        "(sched_setaffinity); '' = any",
        pattern=r'\s*(\d+\s*(-\s*\d+\s*)?)?(,\s*(\d+\s*(-\s*\d+\s*)?)?)*',

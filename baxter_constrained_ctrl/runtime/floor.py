@@ -122,10 +122,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--thread-priority', type=int, default=0, help='SCHED_FIFO, 0: off')
     parser.add_argument('--lock-memory', action='store_true', help='mlockall')
     parser.add_argument('--cpu-affinity', default='', help="e.g. '1' or '0,2-3'")
+    parser.add_argument('--poll-idle', action='store_true', help='/dev/cpu_dma_latency 0')
     parser.add_argument('--work-ms', type=float, default=0.0,
                         help='a fixed computation of about this many ms each period, timed')
     args = parser.parse_args(argv)
-    refused = apply_realtime(args.thread_priority, args.lock_memory, args.cpu_affinity)
+    refused = apply_realtime(args.thread_priority, args.lock_memory, args.cpu_affinity,
+                             poll_idle=args.poll_idle)
     work = FixedWork.calibrated(args.work_ms * 1e-3) if args.work_ms > 0.0 else None
     result = deadline_floor(args.rate, args.duration, work=work)
     result['refused'] = refused

@@ -4,10 +4,11 @@ Real-time scheduling of a control thread, as ros2_control and MoveIt Servo set i
 `apply_realtime` gives the calling thread ``SCHED_FIFO`` at ``thread_priority`` (0: off,
 the normal scheduler), locks the process's memory (``mlockall(MCL_CURRENT |
 MCL_FUTURE)``: no page is ever paged out or faulted in again) and binds the thread to
-``cpu_affinity`` (``'0,2-3'``; empty: any CPU). It never raises: what the operating
-system refused comes back as text, for the node to log once and run on without it.
+``cpu_affinity`` (``'0,2-3'``; empty: any CPU), and with ``poll_idle`` keeps idle CPUs
+polling (`poll_idle_cpus`). It never raises: what the operating system refused comes
+back as text, for the node to log once and run on without it.
 
-The machine's floor, which ``bench --node`` runs beside the nodes, is `floor`. Only the
+The machine's floor, which ``bench --node`` runs after the nodes, is `floor`. Only the
 standard library is imported here, so that the floor, run by its path, loads nothing else.
 """
 
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import struct
 import sys
 
 PR_SET_TIMERSLACK = 29
@@ -81,15 +83,41 @@ def set_cpu_affinity(cpus: str) -> str:
     return ''
 
 
-def apply_realtime(thread_priority: int, lock: bool, cpu_affinity: str = '') -> list[str]:
+CPU_DMA_LATENCY = '/dev/cpu_dma_latency'
+"""The kernel's PM QoS request for CPU wake-up latency (held while the file is open)."""
+_held_latency: list = []
+
+
+def poll_idle_cpus() -> str:
     """
-    Apply the three options to the calling thread; return what was refused (empty: all).
+    Ask for zero CPU wake-up latency for the rest of the process; return why not, or ''.
+
+    Writes 0 to `CPU_DMA_LATENCY` and keeps it open (cyclictest does the same): an idle
+    CPU then polls instead of halting, so that on a virtual machine the host does not
+    give the halted core to other work between two periods (and a period does not begin
+    on cold caches). For every CPU of the machine: their idle time is spent polling.
+    """
+    if _held_latency:
+        return ''
+    try:
+        request = open(CPU_DMA_LATENCY, 'wb', buffering=0)
+        request.write(struct.pack('i', 0))
+    except OSError as exc:
+        return f'{CPU_DMA_LATENCY} refused ({_reason(exc)})'
+    _held_latency.append(request)
+    return ''
+
+
+def apply_realtime(thread_priority: int, lock: bool, cpu_affinity: str = '', *,
+                   poll_idle: bool = False) -> list[str]:
+    """
+    Apply the options to the calling thread; return what was refused (empty: all).
 
     Memory is locked first, so that the pages the real-time thread touches are resident
-    before it may preempt anything.
+    before it may preempt anything; ``poll_idle`` is `poll_idle_cpus`.
     """
     refused = [lock_memory() if lock else '', set_cpu_affinity(cpu_affinity),
-               set_thread_priority(thread_priority)]
+               set_thread_priority(thread_priority), poll_idle_cpus() if poll_idle else '']
     return [why for why in refused if why]
 
 
@@ -104,5 +132,6 @@ def _reason(exc: BaseException) -> str:
     return getattr(exc, 'strerror', None) or str(exc) or type(exc).__name__
 
 
-__all__ = ['apply_realtime', 'GRANT_HINT', 'lock_memory', 'parse_cpus', 'reduce_timer_slack',
-           'refusal_warning', 'set_cpu_affinity', 'set_thread_priority']
+__all__ = ['apply_realtime', 'CPU_DMA_LATENCY', 'GRANT_HINT', 'lock_memory', 'parse_cpus',
+           'poll_idle_cpus', 'reduce_timer_slack', 'refusal_warning', 'set_cpu_affinity',
+           'set_thread_priority']
