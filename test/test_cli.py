@@ -332,6 +332,7 @@ def test_every_number_of_the_command_line_is_checked_against_its_range(capsys, a
      'every controller)'),
     (('bench', '--duration', '5', '--controller', 'qp'), '--duration, --controller apply to '
      'bench --node only'),
+    (('bench', '--goal'), '--goal applies to bench --node only'),
 ])
 def test_an_option_that_would_be_ignored_is_refused(capsys, monkeypatch, args, message):
     from baxter_constrained_ctrl.offline import bench
@@ -418,6 +419,17 @@ def test_bench_node_json_on_stdout_is_the_document_only():
     assert done.returncode == 0, done.stderr[-3000:]
     assert json.loads(done.stdout)['periods_expected'] == 100
     assert 'bench --node: ' in done.stderr
+
+
+def test_bench_node_goal_reports_the_step_with_and_without_the_goal():
+    # no timing asserted: only that both figures and the offline step are there
+    done = run('bench', '--node', '--duration', '3', '--rate', '100', '--goal', '--json', '-')
+    assert done.returncode == 0, done.stderr[-3000:]
+    result = json.loads(done.stdout)
+    assert {'path_step', 'goal_step', 'result', 'error'} <= set(result['goal'])
+    assert result['goal']['error'] == '', result['goal']
+    assert {'step', 'step_paced'} <= set(result['offline'])
+    assert result['live_over_offline_step'] > 0.0 and 'work' in result['floor']
 
 
 # --- simulate: a start outside the limits, a run that lost its path -------------------------

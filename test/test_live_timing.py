@@ -59,7 +59,7 @@ def test_the_floor_and_the_controller_are_judged_alike():
     assert result['late_share'] == 0.0
     result['floor'] = floor
     text = format_node_bench(result)
-    assert 'machine floor (bare deadline sleeper beside it): late 50.00 % (1 skipped)' in text
+    assert 'machine floor (bare deadline sleeper, run alone): late 50.00 % (1 skipped)' in text
     assert 'largest command gap: 1.00 periods' in text
     assert 'floor: as much fixed work' not in text
     floor = floor_summary({'rate_hz': 500.0, 'lateness_ms': [0.0, 0.1], 'skipped': 0,
@@ -67,6 +67,10 @@ def test_the_floor_and_the_controller_are_judged_alike():
     assert floor['work']['max'] == pytest.approx(2.5) and floor['work_target_ms'] == 0.4
     result['floor'] = floor
     assert 'floor: as much fixed work  median   1.450 ms' in format_node_bench(result)
+    # the same work paced, against its calibration back-to-back
+    assert floor['work_paced_over_calibrated'] == pytest.approx(1.45 / 0.4)
+    assert "floor's fixed work paced / back-to-back (calibrated to 0.400 ms): 3.62x" in (
+        format_node_bench(result))
     result['controller_rss_mb'] = {'start': 300.0, 'middle': 301.5, 'end': 301.75, 'max': 302.0}
     assert ('controller memory (RSS): 300.0 MiB at the start, 301.5 halfway, 301.8 at the end '
             '(growth +1.75 MiB, over the second half +0.25 MiB), at most 302.0 MiB'
@@ -85,3 +89,19 @@ def test_fallbacks_are_counted_over_the_window_and_named_for_the_qp_only():
     closed_form = format_node_bench({**result, 'controller': 'closed_form'})
     assert 'fallbacks' in qp and '3 of 5 periods' in qp
     assert 'fallbacks' not in closed_form and 'largest tracking error 1.700 mm' in closed_form
+
+
+def test_the_offline_step_and_the_goal_are_reported_beside_the_live_one():
+    result = summarize(columns(range(10)), 500.0, 0.02)
+    step = {'median': 0.3, 'p99': 0.6, 'max': 0.7}
+    result.update(offline={'step': step, 'step_paced': {**step, 'median': 0.5}},
+                  live_over_offline_step=2.0, live_over_paced_step=1.2,
+                  goal={'path_step': step, 'goal_step': step, 'path_periods': 4,
+                        'goal_periods': 5, 'goal_over_path_step': 1.0,
+                        'result': {'code': 'SUCCESSFUL'}, 'error': ''})
+    text = format_node_bench(result)
+    assert 'step offline, back-to-back median   0.300 ms' in text
+    assert 'step offline, paced        median   0.500 ms' in text
+    assert 'step median live / offline: 2.00x back-to-back, 1.20x paced to the rate' in text
+    assert 'step, built-in path (4)' in text and 'step, goal active (5)' in text
+    assert 'step median goal / path: 1.00x' in text and 'goal: SUCCESSFUL' in text

@@ -36,7 +36,7 @@ from .processes import NODES, start_node, stop_node
 from ..errors import BaxterCtrlError
 from ..interface import CONTROLLER_NODE, Metric, METRICS_TOPIC, MOCK_NODE, private_name
 from ..offline.live_timing import (arrival_gaps, first_periods, floor_summary,
-                                   format_node_bench, METRIC_KEYS, stats, summarize)
+                                   format_node_bench, METRIC_KEYS, summarize)
 from ..offline.step_timing import offline_steps
 from ..params import load_config, SPECS, two_node_parameters
 from ..resources import config_path
