@@ -4,7 +4,7 @@ The machine's floor: a bare loop sleeping to absolute deadlines, and a fixed com
 Run as a script (by its path, so that it imports nothing but the standard library and
 `realtime` beside it) it sleeps to absolute deadlines at ``--rate`` for ``--duration`` s,
 in the scheduling class it is given, and prints as JSON how late it woke
-(`deadline_floor`). ``bench --node`` runs it beside the nodes, so a lateness figure of the
+(`deadline_floor`). ``bench --node`` runs it after the nodes, alone, so a lateness figure of the
 controller can be read against what this machine does for a loop that does nothing.
 With ``--work-ms`` it also does, each period, a fixed computation of about that many
 milliseconds (`FixedWork`, calibrated at its start) and prints how long each one took:
