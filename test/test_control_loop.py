@@ -373,12 +373,13 @@ def run_with_time_outs(config, seconds, fails, stall=(0.0, 0.0)):
 
 def test_intermittent_qp_time_outs_do_not_make_the_command_chatter():
     # out of time every third period: without the hold (paper.yaml) every one of them is
-    # two switches and the command jumps by up to 1.04 rad/s; with it the fallback goes
-    # on (a QP that keeps failing never solves 20 periods in a row): one switch
+    # two switches and the command jumps by up to 1.04 rad/s; with it the first (an
+    # isolated failure) costs its period, the second recurs and the fallback goes on (a QP
+    # that keeps failing never solves 20 periods in a row): three switches
     config = load_config(None, {'controller': 'qp', 'duration': 4.0})
     a_T = config.max_joint_acceleration * config.dt_s
     switches, largest, error_mm = run_with_time_outs(config, 4.0, lambda k: k % 3 == 2)
-    assert switches == 1
+    assert switches == 3
     assert largest <= a_T * (1 + 1e-9)
     assert error_mm < 1.8                          # sqrt(3) delta, the band's corner
     paper = load_config(config_path('paper'), {'duration': 4.0})
@@ -387,7 +388,10 @@ def test_intermittent_qp_time_outs_do_not_make_the_command_chatter():
     # seeded random time-outs in 30 % of the periods: the same
     rare = np.random.default_rng(1).random(400) < 0.3
     switches, largest, error_mm = run_with_time_outs(config, 4.0, lambda k: rare[k])
-    assert switches <= 3 and largest <= a_T * (1 + 1e-9) and error_mm < 1.8
+    assert switches <= 5 and largest <= a_T * (1 + 1e-9) and error_mm < 1.8
+    # isolated time-outs (one in 200 periods, as a busy machine gives): one period each
+    switches, _, _ = run_with_time_outs(config, 4.0, lambda k: k % 200 == 100)
+    assert switches == 2 * 2
 
 
 def test_after_a_300_ms_stall_time_outs_give_one_fallback_episode():
@@ -400,7 +404,7 @@ def test_after_a_300_ms_stall_time_outs_give_one_fallback_episode():
     def fails(k):
         return 230 <= k < 260 and k % 2 == 0
     switches, largest, error_mm = run_with_time_outs(config, 4.0, fails, stall=(2.0, 2.3))
-    assert switches == 2                           # one episode of 29 + hold periods
+    assert switches == 4                # its first failure alone, then one episode of 28 + hold
     assert hold == 20 and largest <= a_T * (1 + 1e-9) and error_mm < 1.8
 
 

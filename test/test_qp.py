@@ -188,7 +188,8 @@ def test_out_of_time_the_period_falls_back_at_once_and_keeps_the_constraint():
 
 
 def test_after_a_time_out_the_fallback_holds_until_the_qp_has_solved_the_hold():
-    # qp_fallback_hold 3 T: a failure, then the fallback through three solved periods
+    # qp_fallback_hold 3 T: an isolated failure costs its own period; one within three
+    # solved periods of it is a recurrence: the fallback through three solved periods
     # (a failure among them starts the count again), then the QP's own command
     config = load_config(None, {'qp_fallback_hold': 0.03})
     system, controller = started(config)
@@ -203,10 +204,10 @@ def test_after_a_time_out_the_fallback_holds_until_the_qp_has_solved_the_hold():
         statuses.append(command.status is Status.FALLBACK)
         details.append(command.detail)
         previous = command.theta_dot
-    assert statuses == [True, True, True, True, True, True, True, False]
-    assert 'held after a QP failure: solved 1 of 3' in details[1]
+    assert statuses == [True, False, False, True, True, True, True, False]
+    assert 'held after a QP failure: solved 1 of 3' in details[4]
     assert 'held after a QP failure: solved 3 of 3' in details[6]
-    assert controller.fallbacks == 7
+    assert controller.fallbacks == 5
     controller.start(evaluation, controller.trajectory)       # a new run forgets it
     assert controller.compute(evaluation, 0.0).status is not Status.FALLBACK
 
@@ -218,6 +219,8 @@ def test_the_paper_falls_back_for_the_failed_period_only():
     assert hold.use_solution()
     hold = FallbackHold(0.2, 0.002)                 # seconds: 100 periods at 500 Hz
     assert hold.periods == 100
+    hold.failed()                                   # isolated: its own period only
+    assert hold.use_solution()
 
 
 def test_the_live_loop_builds_a_time_limited_qp_and_offline_runs_do_not():
