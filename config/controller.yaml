@@ -18,7 +18,7 @@ controller_node:
     rest_speed: 0.002               # QP: below this desired speed (17) narrows [m/s]; 0 = off
     rest_lookahead: 0.2             # QP: ... or that speed this much later [s]
     qp_time_limit: 0.25             # live node: OSQP time per solve, share of T; 0 = none
-    qp_fallback_hold: 0.2           # QP: after a failure the fallback goes on this long [s]
+    qp_fallback_hold: 0.2           # QP: the longest hold of the fallback after recurring failures [s]
     scaling: normalized             # normalized | raw
     wc_damping: 0.01                # mu of w_C^mu (QP objective only) [m]
     constrained_jacobian: paper     # paper | nullspace

@@ -374,8 +374,8 @@ def run_with_time_outs(config, seconds, fails, stall=(0.0, 0.0)):
 def test_intermittent_qp_time_outs_do_not_make_the_command_chatter():
     # out of time every third period: without the hold (paper.yaml) every one of them is
     # two switches and the command jumps by up to 1.04 rad/s; with it the first (an
-    # isolated failure) costs its period, the second recurs and the fallback goes on (a QP
-    # that keeps failing never solves 20 periods in a row): three switches
+    # isolated failure) costs its period, the second recurs and the hold backs off to 20
+    # periods (a QP that keeps failing never solves that many in a row): three switches
     config = load_config(None, {'controller': 'qp', 'duration': 4.0})
     a_T = config.max_joint_acceleration * config.dt_s
     switches, largest, error_mm = run_with_time_outs(config, 4.0, lambda k: k % 3 == 2)
@@ -388,7 +388,7 @@ def test_intermittent_qp_time_outs_do_not_make_the_command_chatter():
     # seeded random time-outs in 30 % of the periods: the same
     rare = np.random.default_rng(1).random(400) < 0.3
     switches, largest, error_mm = run_with_time_outs(config, 4.0, lambda k: rare[k])
-    assert switches <= 5 and largest <= a_T * (1 + 1e-9) and error_mm < 1.8
+    assert switches <= 10 and largest <= a_T * (1 + 1e-9) and error_mm < 1.8
     # isolated time-outs (one in 200 periods, as a busy machine gives): one period each
     switches, _, _ = run_with_time_outs(config, 4.0, lambda k: k % 200 == 100)
     assert switches == 2 * 2

@@ -188,9 +188,9 @@ def test_out_of_time_the_period_falls_back_at_once_and_keeps_the_constraint():
 
 
 def test_after_a_time_out_the_fallback_holds_until_the_qp_has_solved_the_hold():
-    # qp_fallback_hold 3 T: an isolated failure costs its own period; one within three
-    # solved periods of it is a recurrence: the fallback through three solved periods
-    # (a failure among them starts the count again), then the QP's own command
+    # qp_fallback_hold 3 T: an isolated failure costs its own period; one within two
+    # solved periods of it recurs: the fallback through two solved periods (the back-off's
+    # first hold), then the QP's own command
     config = load_config(None, {'qp_fallback_hold': 0.03})
     system, controller = started(config)
     solver = controller.solver
@@ -204,10 +204,10 @@ def test_after_a_time_out_the_fallback_holds_until_the_qp_has_solved_the_hold():
         statuses.append(command.status is Status.FALLBACK)
         details.append(command.detail)
         previous = command.theta_dot
-    assert statuses == [True, False, False, True, True, True, True, False]
-    assert 'held after a QP failure: solved 1 of 3' in details[4]
-    assert 'held after a QP failure: solved 3 of 3' in details[6]
-    assert controller.fallbacks == 5
+    assert statuses == [True, False, False, True, True, True, False, False]
+    assert 'held after a recurring QP failure: solved 1 of 2' in details[4]
+    assert 'held after a recurring QP failure: solved 2 of 2' in details[5]
+    assert controller.fallbacks == 4
     controller.start(evaluation, controller.trajectory)       # a new run forgets it
     assert controller.compute(evaluation, 0.0).status is not Status.FALLBACK
 

@@ -67,10 +67,11 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('qp_time_limit', 0.25, 'OSQP run-time limit of one solve in the live node, as a '
        'share of the period T (at most two solves a period); 0 = none. Offline runs have '
        'none: they stay reproducible', lo=0.0, hi=1.0),
-    _S('qp_fallback_hold', 0.2, 'QP: after a failure or time-out the fallback goes on '
-       'through the next round(this / T) periods the QP solves, so that the command does '
-       'not alternate between the two period by period [s]; 0 = the failed period only '
-       "(the paper's, FORMULATION section 6)", lo=0.0, hi=10.0),
+    _S('qp_fallback_hold', 0.2, 'QP: the longest the fallback is held after a recurring '
+       'failure or time-out (a back-off from 2 periods, doubled each recurrence), so that the '
+       'command does not alternate between the two period by period; an isolated failure '
+       "costs its own period [s]; 0 = the failed period only (the paper's, FORMULATION "
+       'section 6)', lo=0.0, hi=10.0),
     _S('scaling', 'normalized', 'raw: s_M = s_C = 1 (paper); normalized: s_M, s_C = w_M, '
        'w_C^mu at the start of the run', choices=('normalized', 'raw')),
     _S('wc_damping', 0.01, 'damping mu of w_C^mu in the QP objective only [m]', lo=0.0, hi=1.0),
