@@ -69,12 +69,14 @@ class Client:
 
 @pytest.fixture
 def tracked(ros):
-    """Return a controller on the probe's arm, idle until a task comes, and a client."""
+    """Yield a controller on the probe's arm, idle until a task comes, and a client."""
     make, probe, *_ = ros
     node = make(autostart=False, controller='closed_form')
     probe.spin_until(lambda: node.loop.gate.latest is not None, 10.0, 'a joint state',
                      probe.publish)
-    return node, probe, Client(probe)
+    client = Client(probe)
+    yield node, probe, client
+    client.client.destroy()
 
 
 def test_a_square_goal_succeeds_and_its_result_matches_the_arm(tracked):

@@ -301,6 +301,13 @@ class ControllerNode(StartupParameters, Node):
             self.loop.update(**changes)
             self.get_logger().info(f'parameters changed: {changes}')
 
+    def destroy_node(self) -> None:
+        """Destroy the node and its action server (rclpy's destroy_node leaves waitables)."""
+        tasks = getattr(self, 'tasks', None)
+        if tasks is not None:
+            tasks.destroy()
+        super().destroy_node()
+
     # --- messages ------------------------------------------------------------------------
     def publish_final(self) -> None:
         """On exit: a zero command, Baxter's 100 Hz joint states back, both delivered."""

@@ -121,6 +121,10 @@ class PathSender:
         self.refusals = 0                   # goals_refused: how many the node rejected
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, 10)
 
+    def destroy(self) -> None:
+        """Destroy the action client (rclpy's destroy_node leaves waitables)."""
+        self.client.destroy()
+
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
             if status.name == self._status_name:
@@ -217,8 +221,8 @@ def send_path(goal: ToolPathGoal, controller: str = CONTROLLER_NODE,
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
+    sender = PathSender(node, controller)
     try:
-        sender = PathSender(node, controller)
         spinner.start()
         sender.wait_for_server()
         return sender.run(goal, on_feedback)
@@ -226,6 +230,7 @@ def send_path(goal: ToolPathGoal, controller: str = CONTROLLER_NODE,
         executor.shutdown()
         if spinner.is_alive():
             spinner.join(timeout=5.0)
+        sender.destroy()
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -102,6 +102,10 @@ class TaskServer:
         node.create_service(Trigger, START_SERVO_SERVICE, self._on_start_servo)
         node.housekeeping.append((1.0 / node.loop.config.feedback_rate_hz, self._feedback))
 
+    def destroy(self) -> None:
+        """Destroy the action server (its services and topics leave the graph)."""
+        self.server.destroy()
+
     # --- the action ----------------------------------------------------------------------
     def _on_goal(self, request) -> GoalResponse:
         refusal = self.loop.goal_refusal(goal_from_msg(request), time.monotonic())
