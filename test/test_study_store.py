@@ -52,14 +52,21 @@ def test_a_directory_is_resumed_only_with_the_same_spec(tmp_path):
 
 
 def test_a_run_that_raises_is_a_row_with_its_error(tmp_path):
-    spec = load_spec({'duration': 0.5, 'trajectory': 'waypoints',
-                      'grid': {'waypoints_file': [str(tmp_path / 'missing.csv'), '']}})
+    outside = [3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]       # s0 beyond its limit: the run raises
+    spec = load_spec({'duration': 0.5, 'grid': {'initial_joint_positions': [outside]}})
     study = run_study(spec, tmp_path / 'study', SerialEngine())
-    assert len(study.rows) == 2 and len(study.failed) == 2
+    assert len(study.rows) == 1 and len(study.failed) == 1
     failed = study.rows[0]
-    assert 'missing.csv' in failed['error'] and failed['W_M'] is None
-    assert failed['waypoints_file'] == str(tmp_path / 'missing.csv')
+    assert 'initial_joint_positions' in failed['error'] and failed['W_M'] is None
     assert math.isfinite(failed['wall_time_s'])
+
+
+def test_a_waypoints_file_that_cannot_be_read_is_refused_before_any_run(tmp_path):
+    spec = load_spec({'duration': 0.5, 'trajectory': 'waypoints',
+                      'grid': {'waypoints_file': [str(tmp_path / 'missing.csv')]}})
+    with pytest.raises(InvalidSpec, match='missing.csv'):
+        run_study(spec, tmp_path / 'study', SerialEngine())
+    assert not (tmp_path / 'study').exists() or not any((tmp_path / 'study').iterdir())
 
 
 def test_a_resumed_study_runs_only_the_missing_runs(tmp_path):

@@ -115,6 +115,7 @@ class PathSender:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.action import ActionClient
         self.action = private_name(FOLLOW_TOOL_PATH_ACTION, controller)
+        self._node = node
         self.client = ActionClient(node, FollowToolPath, self.action)
         self._status_name = f'{controller}: constrained controller'
         self.refused: str | None = None     # the last goal_refused heard (None: none yet)
@@ -124,6 +125,22 @@ class PathSender:
     def destroy(self) -> None:
         """Destroy the action client (rclpy's destroy_node leaves waitables)."""
         self.client.destroy()
+
+    def _in_executor(self, call: Callable[[], object]):
+        """
+        Return ``call()`` run in the thread that spins the node (`Future` calls of the client).
+
+        rclpy's ActionClient files a request's sequence number only after sending it: a
+        response that the spinning thread takes in between is dropped as "unexpected", and
+        the request waits forever. Sending from the spinning thread closes that window.
+        """
+        executor = self._node.executor
+        if executor is None:
+            return call()
+        task = executor.create_task(call)
+        if not _poll_until(task.done, ANSWER_TIMEOUT_S):
+            raise BaxterCtrlError(f'the node did not spin within {ANSWER_TIMEOUT_S:g} s')
+        return task.result()
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
@@ -160,7 +177,9 @@ class PathSender:
                 on_feedback(f.progress, 1e3 * float(np.linalg.norm(
                     (f.error.x, f.error.y, f.error.z))))
         before = self.refusals
-        answer = self.client.send_goal_async(goal_msg(goal), feedback_callback=feedback)
+        msg = goal_msg(goal)
+        answer = self._in_executor(
+            lambda: self.client.send_goal_async(msg, feedback_callback=feedback))
         if not _poll_until(answer.done, ANSWER_TIMEOUT_S, check):
             raise BaxterCtrlError(f'{self.action} did not answer the goal within '
                                   f'{ANSWER_TIMEOUT_S:g} s')
@@ -169,11 +188,11 @@ class PathSender:
             _poll_until(lambda: self.refusals > before, REFUSAL_WAIT_S)
             return {'accepted': False, 'reason': self.refused or 'the controller did not say '
                     'why (no goal_refused on /diagnostics)'}
-        result = handle.get_result_async()
+        result = self._in_executor(handle.get_result_async)
         try:
             self._wait_for_result(result, check)
         except KeyboardInterrupt:
-            handle.cancel_goal_async()
+            self._in_executor(handle.cancel_goal_async)
             if not _poll_until(result.done, CANCEL_WAIT_S):
                 return {'accepted': True, 'interrupted': True, 'canceled': True,
                         'code': None, 'error_string': f'no result within {CANCEL_WAIT_S:g} s '
