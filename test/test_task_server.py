@@ -9,10 +9,10 @@ goals are sent by an rclpy ActionClient and judged from the arm's positions
 import time
 
 from baxter_constrained_ctrl.factory import build_constrained_arm
+from baxter_constrained_ctrl.nodes.task_server import seconds_to_duration
 from baxter_constrained_ctrl.params import load_config
 from baxter_constrained_ctrl_msgs.action import FollowToolPath
 from baxter_constrained_ctrl_msgs.msg import ToolPathPoint
-from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PointStamped, TwistStamped, Vector3
 import numpy as np
 import pytest
@@ -32,7 +32,7 @@ def tool(q):
 def point(t, x, y, z, v=(NAN, NAN, NAN)):
     return ToolPathPoint(position=Point(x=float(x), y=float(y), z=float(z)),
                          velocity=Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2])),
-                         time_from_start=Duration(sec=int(t), nanosec=int(round((t % 1) * 1e9))))
+                         time_from_start=seconds_to_duration(t))
 
 
 def goal(points, relative=True, frame='', **tolerances):

@@ -77,13 +77,6 @@ def result_msg(result: GoalResult) -> FollowToolPath.Result:
 class TaskServer:
     """The action server, the streamed inputs and ``~/start_servo`` of one controller node."""
 
-    def status(self) -> dict[str, str]:
-        """Return the task's key/values for ``/diagnostics``: source, goal, last refusal."""
-        tasks = self.loop.tasks
-        return {'task': str(tasks.source or ''),
-                'goal': '' if tasks.goal is None else tasks.goal.goal_id,
-                'goal_refused': self.refused, 'goals_refused': str(self.refusals)}
-
     def __init__(self, node) -> None:
         self.node = node
         self.loop = node.loop
@@ -101,6 +94,13 @@ class TaskServer:
         node.create_subscription(TwistStamped, TOOL_VELOCITY_TOPIC, self._on_velocity, 10)
         node.create_service(Trigger, START_SERVO_SERVICE, self._on_start_servo)
         node.housekeeping.append((1.0 / node.loop.config.feedback_rate_hz, self._feedback))
+
+    def status(self) -> dict[str, str]:
+        """Return the task's key/values for ``/diagnostics``: source, goal, last refusal."""
+        tasks = self.loop.tasks
+        return {'task': str(tasks.source or ''),
+                'goal': '' if tasks.goal is None else tasks.goal.goal_id,
+                'goal_refused': self.refused, 'goals_refused': str(self.refusals)}
 
     def destroy(self) -> None:
         """Destroy the action server (its services and topics leave the graph)."""
@@ -142,8 +142,9 @@ class TaskServer:
     def after_period(self, output) -> None:
         """Deliver the results of goals that ended in this period; keep its output."""
         self._last_output = output
-        for result in self.loop.tasks.take_finished():
-            self._deliver(result)
+        if self.loop.tasks.finished:
+            for result in self.loop.tasks.take_finished():
+                self._deliver(result)
         if self.loop.tasks.switches:
             self.log_switches()
 

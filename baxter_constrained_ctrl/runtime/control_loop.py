@@ -162,7 +162,7 @@ class ControlLoop:
         Begin ``goal`` now from the desired point; its result if it cannot run.
 
         Refused as ``ROBOT_NOT_READY`` (no fresh state, robot not enabled, a fault, the run
-        paused) or ``INVALID_GOAL`` (`check_goal`), with the reason; nothing moves then.
+        paused) or ``INVALID_GOAL`` (`goal_refusal`), with the reason; nothing moves then.
         """
         def refused(code: GoalCode, why: str) -> GoalResult:
             return GoalResult(goal_id, code, why, GoalStatistics())

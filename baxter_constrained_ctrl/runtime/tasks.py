@@ -88,10 +88,11 @@ class Tasks:
 
     def servo(self, t: float, now_s: float, config, *, target_m: np.ndarray | None = None,
               velocity_m_s: np.ndarray | None = None) -> None:
-        """Follow a streamed ``target_m`` [m] or ``velocity_m_s`` [m/s] from task time ``t``."""
-        if self.source is not Source.SERVO:
-            self._replace('servoing')
-            self.source = Source.SERVO
+        """
+        Follow a streamed ``target_m`` [m] or ``velocity_m_s`` [m/s] from task time ``t``.
+
+        While servoing (`start_servo`, or a run begun as servo).
+        """
         limits = servo_limits(config)
         if target_m is not None:
             self.path.switch(t, lambda s, a: servo_to_position(s, a, target_m, limits))

@@ -6,12 +6,12 @@ together on a run's task clock, each new piece starting from the position and ve
 the one before had at the switch, so that a switch never jumps.
 """
 
-from .goal import (check_goal, check_goal_form, check_goal_speed, GoalCode, GoalResult,
+from .goal import (check_goal_form, check_goal_speed, GoalCode, GoalResult,
                    GoalStatistics, ToolPathGoal)
 from .servo import servo_to_position, servo_to_velocity, ServoLimits
 from .task_path import StopAlong, TaskPath
 from .tool_path import ToolPath
 
-__all__ = ['check_goal', 'check_goal_form', 'check_goal_speed', 'GoalCode', 'GoalResult',
+__all__ = ['check_goal_form', 'check_goal_speed', 'GoalCode', 'GoalResult',
            'GoalStatistics', 'servo_to_position', 'servo_to_velocity', 'ServoLimits',
            'StopAlong', 'TaskPath', 'ToolPath', 'ToolPathGoal']

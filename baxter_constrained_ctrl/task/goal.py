@@ -1,7 +1,8 @@
 """
 A tool-path goal: what it asks, the checks before it runs, and what it reports at its end.
 
-`ToolPathGoal` carries a FollowToolPath goal without ROS; `check_goal` says why one may
+`ToolPathGoal` carries a FollowToolPath goal without ROS; `check_goal_form` and
+`check_goal_speed` say why one may
 not run ('' if it may); `GoalStatistics` gathers, period by period, what the result
 reports: the largest and root-mean-square tool error ``|e|`` [m], the largest constraint
 error ``max |g|`` [m], the paper's indices ``W_M = sum w_M dt`` and ``W_C = sum w_C dt``
@@ -73,11 +74,6 @@ def tolerance(asked: float, default: float) -> float:
     if asked < 0.0:
         return math.inf
     return asked if asked > 0.0 else default
-
-
-def check_goal(goal: ToolPathGoal, start: Sample, max_tool_speed_m_s: float) -> str:
-    """Return why ``goal`` may not run from ``start``, or '' (its form, then its speed)."""
-    return check_goal_form(goal) or check_goal_speed(goal, start, max_tool_speed_m_s)
 
 
 def check_goal_form(goal: ToolPathGoal) -> str:
@@ -176,5 +172,5 @@ class GoalResult:
     statistics: GoalStatistics
 
 
-__all__ = ['check_goal', 'check_goal_form', 'check_goal_speed', 'GoalCode', 'GoalResult',
+__all__ = ['check_goal_form', 'check_goal_speed', 'GoalCode', 'GoalResult',
            'GoalStatistics', 'MAX_POINTS', 'tolerance', 'ToolPathGoal']

@@ -51,10 +51,6 @@ class ServoPiece:
         position, velocity, _ = self._profile.at_time(max(t, 0.0))
         return Sample(np.array(position), np.array(velocity))
 
-    def acceleration(self, t: float) -> np.ndarray:
-        """Return ``p_d''(t)`` [m/s^2]."""
-        return np.array(self._profile.at_time(max(t, 0.0))[2])
-
     def moved_to(self, p0) -> 'ServoPiece':
         """Return the piece itself (absolute positions)."""
         return self

@@ -42,16 +42,6 @@ class TaskPath:
         """Return when the run ends on the task clock [s] (inf: it holds its last point)."""
         return self._starts[-1] + self._pieces[-1].duration_s if self._ends_run else math.inf
 
-    @property
-    def piece(self) -> Trajectory:
-        """Return the newest piece."""
-        return self._pieces[-1]
-
-    @property
-    def piece_start_s(self) -> float:
-        """Return the task time [s] at which the newest piece began."""
-        return self._starts[-1]
-
     def _index(self, t: float) -> int:
         for k in range(len(self._starts) - 1, 0, -1):
             if t >= self._starts[k]:
