@@ -86,7 +86,7 @@ def teleop(tmp_path):
     path = shlex.quote(os.pathsep.join(filter(None, (str(ROOT), os.environ.get('PYTHONPATH')))))
     command = (f'stty -g > before; env {env} PYTHONPATH={path} {shlex.quote(sys.executable)} '
                '-m baxter_constrained_ctrl teleop --speed 0.02 --step 0.01; echo $? > status; '
-               'stty -g > after; sleep 60')
+               'stty -g > settings; mv settings after; sleep 60')     # 'after' whole or none
     listener = Listener()
     terminal = Terminal(command, tmp_path)
     try:

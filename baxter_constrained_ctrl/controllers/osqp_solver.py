@@ -8,10 +8,16 @@ a new namespace. `PeriodicQP` keeps the wrapper for the set-up and drives the so
 object the wrapper itself calls (its ``_solver`` attribute) for the per-period update
 and solve. Where a future osqp release lacks that attribute, it falls back to the
 wrapper's public calls, with the same results (tested).
+
+OSQP catches SIGINT while it solves (its own handler, in place for the solve) and ends
+the solve "interrupted"; the signal never reaches the process's handler. `PeriodicQP`
+raises it again after such a solve, so a Ctrl-C or a launcher's stop that lands inside
+a solve still stops the node (which then sends its zero command).
 """
 
 from __future__ import annotations
 
+import signal
 from typing import NamedTuple
 
 import numpy as np
@@ -31,6 +37,7 @@ class Solution(NamedTuple):
 
 
 TIME_LIMIT_REACHED = osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED
+INTERRUPTED = osqp.SolverStatus.OSQP_SIGINT
 
 
 class PeriodicQP:
@@ -67,13 +74,17 @@ class PeriodicQP:
                 self._wrapper.update(Px=P_x)
             self._wrapper.update(q=q, l=lower, u=upper, Ax=A_x)
             result = self._wrapper.solve(raise_error=False)
-            return Solution(result.info.status_val == osqp.SolverStatus.OSQP_SOLVED,
-                            result.info.status, result.x,
-                            result.info.status_val == TIME_LIMIT_REACHED)
+            return _solution(result.info, result.x)
         solver = self._direct
         solver.update_data_vec(q=q, l=lower, u=upper)
         solver.update_data_mat(P_x=P_x, P_i=None, A_x=A_x, A_i=None)
         solver.solve()
-        info = solver.info
-        return Solution(info.status_val == osqp.SolverStatus.OSQP_SOLVED, info.status,
-                        solver.solution.x, info.status_val == TIME_LIMIT_REACHED)
+        return _solution(solver.info, solver.solution.x)
+
+
+def _solution(info, x: np.ndarray) -> Solution:
+    """Return the `Solution` of a solve's info; pass on a SIGINT the solve caught."""
+    if info.status_val == INTERRUPTED:
+        signal.raise_signal(signal.SIGINT)
+    return Solution(info.status_val == osqp.SolverStatus.OSQP_SOLVED, info.status, x,
+                    info.status_val == TIME_LIMIT_REACHED)

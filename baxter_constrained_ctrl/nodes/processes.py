@@ -16,6 +16,7 @@ STOP_TIMEOUT_S = 10.0
 
 
 PR_SET_PDEATHSIG = 1
+STDERR_FD = 2
 
 
 def _die_with_parent() -> None:
@@ -30,11 +31,13 @@ def start_node(name: str, params: Path, env: dict) -> subprocess.Popen:
 
     The child gets SIGTERM when this process dies, however it dies: a controller must
     never go on commanding the arm after the demo that started it was killed (the
-    controller answers SIGTERM with a zero command and exits).
+    controller answers SIGTERM with a zero command and exits). Its standard output goes
+    to this process's standard error (file descriptor 2), with its log: this process's
+    own output (``bench --node --json -``) stays its own.
     """
     return subprocess.Popen([sys.executable, '-m', f'baxter_constrained_ctrl.nodes.{name}',
                              '--ros-args', '--params-file', str(params)], env=env,
-                            preexec_fn=_die_with_parent)
+                            stdout=STDERR_FD, preexec_fn=_die_with_parent)
 
 
 def stop_node(child: subprocess.Popen) -> None:
