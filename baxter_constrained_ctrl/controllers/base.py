@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
-from typing import NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -54,6 +54,8 @@ class Controller(Protocol):
     name: str
     gains: Gains
     needs_gradients: bool        # whether compute() reads the evaluation's gradients
+    limits: Any                  # its JointLimits (limits.py imports this module)
+    dt_s: float                  # the period T [s]
 
     def start(self, evaluation: Evaluation, trajectory: Trajectory) -> None:
         """Begin tracking ``trajectory`` from the configuration of ``evaluation``."""

@@ -375,9 +375,12 @@ class ControlLoop:
             return self._halt(faults, age, stamp, now_s)
         lag = prediction_lag_s(self.config, now_s - latest.measured_s)
         try:
+            # streamed inputs: the tool itself never faster than servo_max_speed
+            cap = self.config.servo_max_speed if self.tasks.source is Source.SERVO else None
             outcome = compute_period(self.system, self._controller, self._history, run.anchor,
                                      latest.q, clock_s=now_s, t_s=t, lag_s=lag,
-                                     latency_s=acting_latency_s(self.config))
+                                     latency_s=acting_latency_s(self.config),
+                                     tool_speed_cap_m_s=cap)
             evaluation = outcome.evaluation
             measured = evaluation if outcome.q_hat is latest.q else self.system.evaluate(
                 latest.q, False, run.anchor)

@@ -20,6 +20,7 @@ import numpy as np
 
 from .prediction import CommandHistory, predict
 from ..controllers.base import Command, Controller
+from ..controllers.limits import JointLimits
 from ..model.chain_constraint import ConstraintAnchor
 from ..model.constrained_jacobian import ConstrainedArm, Evaluation
 
@@ -52,22 +53,49 @@ def prediction_lag_s(config, state_age_s: float) -> float:
 
 def compute_period(system: ConstrainedArm, controller: Controller, history: CommandHistory,
                    anchor: ConstraintAnchor | None, q_measured: np.ndarray, *,
-                   clock_s: float, t_s: float, lag_s: float,
-                   latency_s: float) -> PeriodOutcome:
+                   clock_s: float, t_s: float, lag_s: float, latency_s: float,
+                   tool_speed_cap_m_s: float | None = None) -> PeriodOutcome:
     """
     Return the command of the period that starts at ``clock_s`` (``t_s`` on the path).
 
     ``history`` holds what was commanded before, on the same clock as ``clock_s``: the
     prediction integrates it, and its newest command is the one this period's may differ
     from by at most the acceleration limit; the caller records this period's command in
-    it once it is sent. Raises `SingularConfiguration` where the predicted pose cannot be
-    evaluated.
+    it once it is sent. ``tool_speed_cap_m_s``: `cap_tool_speed` (None: no cap). Raises
+    `SingularConfiguration` where the predicted pose cannot be evaluated.
     """
     acting_s = clock_s + latency_s
     q_hat = predict(q_measured, history.displacement(acting_s - lag_s, acting_s), system.arm)
     evaluation = system.evaluate(q_hat, controller.needs_gradients, anchor)
     command = controller.compute(evaluation, t_s + latency_s, history.latest())
+    if tool_speed_cap_m_s is not None:
+        command = cap_tool_speed(command, evaluation, tool_speed_cap_m_s, controller.limits,
+                                 controller.dt_s, history.latest())
     return PeriodOutcome(q_hat, evaluation, command, acting_s)
 
 
-__all__ = ['acting_latency_s', 'compute_period', 'PeriodOutcome', 'prediction_lag_s']
+def cap_tool_speed(command: Command, evaluation: Evaluation, cap_m_s: float,
+                   limits: JointLimits, dt_s: float, previous: np.ndarray | None) -> Command:
+    r"""
+    Return ``command`` with the tool's speed at most ``cap_m_s`` [m/s] (doc/tasks.md).
+
+    .. math:: \dot\theta \leftarrow \dot\theta\,\min(1, v_{cap} / \|J_p \dot\theta\|)
+
+    One factor on every joint: the direction is kept, and so are the chain constraint's
+    rows (linear in ``theta_dot``); the joint limits and the acceleration bound are then
+    applied again from ``previous``, as the controller applied them. The loop caps the
+    tool at ``servo_max_speed`` while it follows streamed inputs: their desired point is
+    never faster, but the tool moves with it plus the controller's correction of the
+    error (the QP's, anywhere within its band: up to 15 % faster than the point, seen).
+    """
+    speed = float(np.linalg.norm(evaluation.J_p @ command.theta_dot))
+    if speed <= cap_m_s:
+        return command
+    note = f'tool speed {speed:.3g} m/s capped at {cap_m_s:g} m/s'
+    capped = limits.limit(command.theta_dot * (cap_m_s / speed), evaluation.q, dt_s,
+                          command.status, command.detail, previous=previous)
+    return capped._replace(detail=f'{capped.detail}; {note}' if capped.detail else note)
+
+
+__all__ = ['acting_latency_s', 'cap_tool_speed', 'compute_period', 'PeriodOutcome',
+           'prediction_lag_s']
