@@ -15,7 +15,7 @@ controller_node:
     qp_max_iter: 4000
     error_time_constant: 0.05       # QP: an error beyond delta shrinks exp(-T/this) a period
     goal_tolerance: 0.0001          # at rest the tool settles within this of the target [m]
-    rest_speed: 0.002               # QP: below this desired speed (17) narrows [m/s]; 0 = off
+    rest_speed: 0.002               # QP: below this desired speed (17) narrows, self-motion winds down [m/s]; 0 = off
     rest_lookahead: 0.2             # QP: ... or that speed this much later [s]
     qp_time_limit: 0.25             # live node: OSQP time per solve, share of T; 0 = none
     qp_fallback_hold: 0.2           # QP: the longest hold of the fallback after recurring failures [s]

@@ -235,17 +235,37 @@ def test_the_error_band_narrows_linearly_to_half_the_goal_tolerance_at_rest():
     config = load_config(config_path('controller'), {'delta': 1e-3, 'goal_tolerance': 1e-4,
                                                      'rest_speed': 0.002})
     _, controller = started(config)
+
+    def band(p_dot_d):
+        return controller.error_band(controller.moving_share(np.array(p_dot_d, float)))
     rest = 1e-4 / (2.0 * np.sqrt(3.0))
-    assert controller.error_band(np.zeros(3)) == pytest.approx(rest, rel=1e-12)
-    assert np.sqrt(3.0) * controller.error_band(np.zeros(3)) == pytest.approx(0.5e-4)
-    half = np.array([0.0, 0.6e-3, 0.8e-3])                 # |p_d'| = 1 mm/s = v_r / 2
-    assert controller.error_band(half) == pytest.approx(rest + (1e-3 - rest) / 2, rel=1e-12)
-    assert controller.error_band(np.array([0.002, 0.0, 0.0])) == 1e-3
-    assert controller.error_band(np.array([0.0, 0.0, -0.5])) == 1e-3
+    assert band([0, 0, 0]) == pytest.approx(rest, rel=1e-12)
+    assert np.sqrt(3.0) * band([0, 0, 0]) == pytest.approx(0.5e-4)
+    half = [0.0, 0.6e-3, 0.8e-3]                          # |p_d'| = 1 mm/s = v_r / 2
+    assert controller.moving_share(np.array(half)) == pytest.approx(0.5)
+    assert band(half) == pytest.approx(rest + (1e-3 - rest) / 2, rel=1e-12)
+    assert band([0.002, 0.0, 0.0]) == 1e-3
+    assert band([0.0, 0.0, -0.5]) == 1e-3
     # a delta already inside the rest band is never widened
     _, narrow = started(config.with_values(delta=1e-5))
-    assert narrow.error_band(np.zeros(3)) == 1e-5
+    assert narrow.error_band(narrow.moving_share(np.zeros(3))) == 1e-5
     # rest_speed 0 (paper.yaml): the paper's delta at every speed
     _, paper = started(PAPER)
     assert PAPER.rest_speed == 0.0
-    assert paper.error_band(np.zeros(3)) == PAPER.delta
+    assert paper.moving_share(np.zeros(3)) == 1.0
+    assert paper.error_band(paper.moving_share(np.zeros(3))) == PAPER.delta
+
+
+def test_the_self_motion_bound_winds_down_as_the_desired_point_comes_to_rest():
+    # section 10's lambda = max(lambda, |g_z| / v_sm), v_sm scaled by the moving share
+    config = load_config(config_path('controller'), {'self_motion_ramp': 0.0})
+    system, controller = started(config)
+    evaluation = system.evaluate(THETA0)
+    g = controller.objective_gradient(evaluation)
+    N = evaluation.N
+    moving = controller._regularisation(N, g, 5.0, 1.0)
+    half = controller._regularisation(N, g, 5.0, 0.5)
+    at_rest = controller._regularisation(N, g, 5.0, 0.0)
+    assert moving > config.qp_lambda                        # the bound acts here
+    assert half == pytest.approx(2.0 * moving)             # half the bound: twice lambda
+    assert at_rest >= moving * 1e5                          # no self-motion at rest

@@ -180,9 +180,10 @@ class QPController:
         N = evaluation.N
         p_next, p_dot_next = self.trajectory.sample(t + T)
         d = p_next - evaluation.tool_position_m
-        delta = self.error_band(p_dot_next, t + T)
+        moving = self.moving_share(p_dot_next, t + T)
+        delta = self.error_band(moving)
         g = self.objective_gradient(evaluation)
-        lam = self._regularisation(N, g, t)
+        lam = self._regularisation(N, g, t, moving)
         theta_dot_p = constraint_correction(evaluation, self.constraint_kp)
         if theta_dot_p is not None:
             # section 9: theta_dot = Z z + p, p = [theta_dot_p; 0]; the bounds move by -p
@@ -254,49 +255,59 @@ class QPController:
         # OSQP meets the box to its tolerance; one uniform factor makes it exact.
         return self.limits.limit(theta_dot, q, T, previous=previous)
 
-    def error_band(self, p_dot_d: np.ndarray, t_s: float | None = None) -> float:
+    def moving_share(self, p_dot_d: np.ndarray, t_s: float | None = None) -> float:
         r"""
-        Return the period's band ``delta_eff`` of (17) [m] for the desired velocity [m/s].
+        Return how far the desired point is from rest, in [0, 1]: :math:`\min(1, v / v_r)`.
 
-        .. math::
-            \delta_{eff} = \delta_r + (\delta - \delta_r) \min(1, v / v_r),
-            \quad \delta_r = \min(\delta, \epsilon_g / (2 \sqrt 3)),
-            \quad v = \min(\|\dot p_d(t)\|, \|\dot p_d(t + t_L)\|)
-
-        with ``v_r`` the ``rest_speed``, ``epsilon_g`` the ``goal_tolerance`` and ``t_L``
-        the ``rest_lookahead`` (``t_s`` = ``t``, the instant of ``p_dot_d``; None: no
-        look-ahead): the paper's ``delta`` while the desired point moves at ``v_r`` or
-        faster, narrowing linearly to a band whose corner lies at half the goal tolerance
-        as it comes to rest, ``t_L`` ahead of it (doc/converge_at_rest.md). ``v_r = 0``:
-        ``delta`` always (the paper's).
+        ``v = min(|p_dot_d(t)|, |p_dot_d(t + t_L)|)`` with ``v_r`` the ``rest_speed`` and
+        ``t_L`` the ``rest_lookahead`` (``t_s`` = ``t``, the instant of ``p_dot_d`` [m/s];
+        None: no look-ahead). 1 with ``v_r = 0`` (the paper's QP: never at rest).
         """
-        delta = self.gains.delta_m
         v_r = self.settings.rest_speed_m_s
         if v_r <= 0.0:
-            return delta
-        rest = min(delta, REST_BAND_SHARE * self.settings.goal_tolerance_m)
+            return 1.0
         speed = float(np.linalg.norm(p_dot_d))
         lookahead = self.settings.rest_lookahead_s
         if t_s is not None and lookahead > 0.0:
             later = self.trajectory.sample(t_s + lookahead).velocity_m_s
             speed = min(speed, float(np.linalg.norm(later)))
-        moving = min(1.0, speed / v_r)
+        return min(1.0, speed / v_r)
+
+    def error_band(self, moving: float) -> float:
+        r"""
+        Return the period's band ``delta_eff`` of (17) [m] for the `moving_share` ``m``.
+
+        .. math::
+            \delta_{eff} = \delta_r + (\delta - \delta_r)\, m,
+            \quad \delta_r = \min(\delta, \epsilon_g / (2 \sqrt 3))
+
+        with ``epsilon_g`` the ``goal_tolerance``: the paper's ``delta`` while the desired
+        point moves at ``rest_speed`` or faster, narrowing linearly to a band whose corner
+        lies at half the goal tolerance as it comes to rest (doc/converge_at_rest.md).
+        """
+        delta = self.gains.delta_m
+        if moving >= 1.0:
+            return delta
+        rest = min(delta, REST_BAND_SHARE * self.settings.goal_tolerance_m)
         return rest + (delta - rest) * moving
 
-    def _regularisation(self, N: np.ndarray, g: np.ndarray, t: float) -> float:
+    def _regularisation(self, N: np.ndarray, g: np.ndarray, t: float,
+                        moving: float = 1.0) -> float:
         r"""
         Return the period's ``lambda``: :math:`\max(\lambda, \|g_z\|_2 / v_{sm}(t))` (sec. 10).
 
         ``g_z = T Z^T g`` is the objective's linear term in ``z``; the self-motion the
         objective alone asks for, ``g_z / lambda``, then never exceeds ``v_sm`` [rad/s]
-        in 2-norm. ``v_sm(t) = v_sm min(1, t / t_ramp)`` ramps the bound in over the
+        in 2-norm. ``v_sm(t) = v_sm min(1, t / t_ramp) m`` ramps the bound in over the
         first ``self_motion_ramp`` seconds of a run, so that an arm that lags does not get
-        the full self-motion as a step from rest. ``self_motion_speed = 0``: ``lambda``
+        the full self-motion as a step from rest, and winds it down with the
+        `moving_share` ``m`` as the desired point comes to rest: a held point is held by
+        an arm at rest (doc/converge_at_rest.md). ``self_motion_speed = 0``: ``lambda``
         unchanged (the paper's QP).
         """
         if self.self_motion_speed <= 0.0:
             return self.qp_lambda
-        v_sm = self.self_motion_speed
+        v_sm = self.self_motion_speed * moving
         if self.self_motion_ramp_s > 0.0:
             v_sm *= min(1.0, max(t, 0.0) / self.self_motion_ramp_s)
         k = self.k

@@ -59,8 +59,9 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
        'which it settles (the end of a path, a hold, a reached target) [m]', lo=0.0, hi=0.1,
        positive=True),
     _S('rest_speed', 0.002, 'QP: below this desired tool speed the error bound (17) narrows '
-       'linearly from delta to goal_tolerance / (2 sqrt 3) per axis, reached at rest '
-       "[m/s]; 0 = never, the paper's band (doc/converge_at_rest.md)", lo=0.0, hi=1.0),
+       'linearly from delta to goal_tolerance / (2 sqrt 3) per axis, reached at rest, and '
+       'the self-motion bound winds down with it to none at rest [m/s]; 0 = never, the '
+       "paper's band and self-motion (doc/converge_at_rest.md)", lo=0.0, hi=1.0),
     _S('rest_lookahead', 0.2, 'QP: the band narrows already when the desired point will be '
        'at rest this much later (a stop, a path end), so the tool comes to rest with it, '
        'not an error time constant after it [s]; 0 = the speed now only', lo=0.0, hi=5.0),

@@ -93,13 +93,19 @@ class TaskPath:
 
 class StopAlong:
     r"""
-    Come to rest along ``path`` from its time ``t0`` within ``stop_time`` [s].
+    Come to rest along ``path`` from its time ``t0`` within ``stop_time`` ``T_s`` [s].
 
-    .. math:: s(\tau) = t_0 + \tau - \frac{\tau^2}{2 T_s},\quad
-              p_d(\tau) = p(s(\tau)),\quad p_d'(\tau) = (1 - \tau / T_s)\, p'(s(\tau))
+    .. math:: s(\tau) = t_0 + T_s\,\phi(\tau / T_s),\quad
+              \phi(x) = x - x^3 + \tfrac12 x^4,\quad
+              p_d(\tau) = p(s(\tau)),\quad
+              p_d'(\tau) = (1 - 3x^2 + 2x^3)\, p'(s(\tau))
 
-    for ``tau < T_s``; then it holds ``p(t0 + T_s / 2)``: the path's speed falls
-    linearly to zero and the point never leaves the path.
+    for ``tau < T_s`` (``x = tau / T_s``); then it holds ``p(t0 + T_s / 2)``. The path's
+    speed falls to zero along a smoothstep, its rate of change zero at both ends: the
+    deceleration begins and ends without a step (at most 1.5 times the linear fall's
+    ``|p'| / T_s``, at ``x = 1/2``), so an arm that lags its commands (a velocity
+    servo) comes to rest with the point instead of after it. The point never leaves the
+    path and travels the path time ``T_s / 2``, as the linear fall would.
     """
 
     def __init__(self, path: Trajectory, t0: float, stop_time_s: float) -> None:
@@ -110,9 +116,10 @@ class StopAlong:
         T = self.duration_s
         if T <= 0.0:
             return Sample(self._path.sample(self._t0).position_m, np.zeros(3))
-        tau = min(max(tau, 0.0), T)
-        on_path = self._path.sample(self._t0 + tau - tau * tau / (2.0 * T))
-        return Sample(on_path.position_m, (1.0 - tau / T) * on_path.velocity_m_s)
+        x = min(max(tau, 0.0), T) / T
+        on_path = self._path.sample(self._t0 + T * (x - x ** 3 + 0.5 * x ** 4))
+        return Sample(on_path.position_m, (1.0 - 3.0 * x * x + 2.0 * x ** 3)
+                      * on_path.velocity_m_s)
 
     def moved_to(self, p0) -> 'StopAlong':
         """Return the stop itself (absolute positions)."""
