@@ -19,6 +19,7 @@ from baxter_constrained_ctrl.resources import config_path
 from baxter_constrained_ctrl.runtime.control_loop import ControlLoop, FaultName, Mode
 from baxter_constrained_ctrl.runtime.mock_arm import MockArm
 from baxter_constrained_ctrl.runtime.prediction import CommandHistory, predict
+from baxter_constrained_ctrl.task import GoalCode, ToolPathGoal
 from helpers import THETA0
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
@@ -299,6 +300,30 @@ def test_near_a_singularity_the_controller_halts_and_says_so(campaign):
     campaign('pose near a singularity of J_C (sigma_min below the threshold)', 1,
              'halt, diagnostics say which', 'zero command every period, "start_failed: cannot '
              'start: smallest singular value of J_C / J_er …"')
+
+
+def test_a_pose_that_stays_singular_halts_the_task_after_resume_timeout():
+    # the input is fine, the command is not: each period resumes and pauses again, and
+    # the pause must still end in a halt, with its reason, and a goal's result
+    loop = ControlLoop(load_config(None, {'controller': 'closed_form', 'autostart': False,
+                                          'trajectory': 'hold'}))
+    feed(loop, THETA0, 0.0, 2)
+    loop.follow('a', ToolPathGoal(np.array([3.0]), np.array([[0.0, 0.0, 0.01]]),
+                                  np.full((1, 3), np.nan), relative=True), 0.02)
+    feed(loop, THETA0, 0.03, 5)
+    assert loop.mode is Mode.TRACKING
+    loop.controller.singular_sigma_min_m = 0.03          # sigma_min(J_C) is 0.027 m here
+    timeout = loop.config.resume_timeout
+    out = feed(loop, THETA0, 0.08, int((timeout + 0.2) / PERIOD))
+    assert all(np.all(o.theta_dot == 0.0) for o in out)
+    paused = [o for o in out if o.mode == Mode.PAUSED]
+    assert paused and len(paused) <= timeout / PERIOD + 2
+    assert loop.mode is Mode.IDLE
+    (halt,) = [f for f in out[-1].faults if 'resume_timeout' in f.message]
+    assert halt.name == FaultName.NEAR_SINGULARITY
+    assert 'smallest singular value of J_C / J_er' in halt.message
+    (result,) = loop.tasks.take_finished()
+    assert result.code == GoalCode.STOPPED and 'resume_timeout' in result.message
 
 
 def test_solver_trouble_falls_back_and_is_reported(campaign):

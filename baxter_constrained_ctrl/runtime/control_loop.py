@@ -393,7 +393,7 @@ class ControlLoop:
         faults.extend(command_faults(command, evaluation, self.system.arm, self.joints))
         theta_dot = command.theta_dot
         if command.status is Status.SINGULAR:         # a zero command: the task waits
-            self.supervisor.pause(now_s)
+            self.supervisor.pause(now_s, Fault(FaultName.NEAR_SINGULARITY, command.detail))
         if not np.all(np.isfinite(theta_dot)):        # never publish a NaN
             faults.append(Fault(FaultName.INVALID_INPUT,
                                 'controller produced a non-finite command'))
@@ -446,7 +446,7 @@ class ControlLoop:
               pause: bool = False) -> LoopOutput:
         """Return a zero command (the robot stops: nothing to extrapolate next period)."""
         if pause:
-            self.supervisor.pause(now_s)
+            self.supervisor.pause(now_s, faults[0] if faults else None)
         self._history.record(now_s + acting_latency_s(self.config), None)
         return LoopOutput(np.zeros(len(self.joints)), self.mode, tuple(faults), {}, None, None,
                           age, stamp)

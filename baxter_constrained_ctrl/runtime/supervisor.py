@@ -5,7 +5,10 @@ One rule for every halt. While tracking, any fault that zeroes the command (stal
 invalid input, a singular pose, a non-finite command) *pauses* the task: its clock stops.
 When the fault has cleared, within ``resume_timeout`` of the pause and with the arm within
 ``path_tolerance`` of where the task stood, it resumes on the same path; otherwise the
-loop halts (idle) with the reason held as a fault until an explicit start. The robot
+loop halts (idle) with the reason held as a fault until an explicit start. A task that
+pauses again in the period that resumed it (a pose that stays singular: the input is
+fine, the command is not) goes on with the same pause, so that it too ends in a halt
+after ``resume_timeout``. The robot
 disabled or e-stopped, or another node commanding the arm, stops a run at once (idle, its
 fault reported while it lasts) and only an explicit start resumes, whatever
 ``autostart`` says. ``autostart`` starts the first run
@@ -31,6 +34,8 @@ class Supervisor:
         self.commander_fault: Fault | None = None
         self.latched: Fault | None = None  # why it halted; held until an explicit start
         self.paused_s: float | None = None     # when the current pause began
+        self.pause_reason: Fault | None = None     # the fault that began it, if known
+        self._resumed: tuple[float, float] | None = None   # last resume: (at, pause began)
         self.paused_total_s = 0.0          # how long the run's task clock stood still
         self.sources_fault: Fault | None = None    # more than one joint-state publisher
         self._source: tuple[str, bytes] | None = None   # the one, by name and endpoint id
@@ -95,7 +100,8 @@ class Supervisor:
         elif faults and self.mode == Mode.TRACKING:
             self.pause(now_s)
         if self.mode == Mode.PAUSED and now_s - self.paused_s > self.resume_timeout_s:
-            why = faults[0] if faults else Fault(FaultName.STALE_INPUT, 'halted')
+            why = faults[0] if faults else self.pause_reason
+            why = why or Fault(FaultName.STALE_INPUT, 'halted')
             self.halt(Fault(why.name, f'paused for more than resume_timeout '
                                       f'{self.resume_timeout_s:g} s ({why.message}); the task '
                                       'does not resume by itself: call ~/start'))
@@ -115,14 +121,28 @@ class Supervisor:
         self.paused_s = None
         self.paused_total_s = 0.0
 
-    def pause(self, now_s: float) -> None:
-        """Stop the task's clock at ``now_s`` (a halt while tracking)."""
-        if self.mode == Mode.TRACKING:
-            self.mode = Mode.PAUSED
+    def pause(self, now_s: float, why: Fault | None = None) -> None:
+        """
+        Stop the task's clock at ``now_s`` (a halt while tracking), ``why`` if known.
+
+        In the period that resumed the last pause, that pause goes on: its clock, its
+        start (for ``resume_timeout``) and its reason, unless ``why`` names another.
+        """
+        if self.mode != Mode.TRACKING:
+            return
+        self.mode = Mode.PAUSED
+        if self._resumed is not None and self._resumed[0] == now_s:
+            self.paused_total_s -= now_s - self._resumed[1]
+            self.paused_s = self._resumed[1]
+        else:
             self.paused_s = now_s
+            self.pause_reason = None
+        if why is not None:
+            self.pause_reason = why
 
     def resume(self, now_s: float) -> None:
         """Run the task's clock again from where it stood."""
+        self._resumed = (now_s, self.paused_s)
         self.paused_total_s += now_s - self.paused_s
         self.paused_s = None
         self.mode = Mode.TRACKING
