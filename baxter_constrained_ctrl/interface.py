@@ -91,6 +91,8 @@ TOPIC_TYPES: dict[str, str] = {
     ROBOT_DESCRIPTION_TOPIC: 'std_msgs/msg/String',
     private_name(MARKERS_TOPIC): 'visualization_msgs/msg/MarkerArray',
     private_name(GOAL_RECORDS_TOPIC): 'baxter_constrained_ctrl_msgs/msg/GoalRecord',
+    private_name(TOOL_TARGET_TOPIC): 'geometry_msgs/msg/PointStamped',
+    private_name(TOOL_VELOCITY_TOPIC): 'geometry_msgs/msg/TwistStamped',
 }
 """Every topic a run records with the default names, with its type."""
 

@@ -8,8 +8,10 @@ what can be read and says so; halts are told apart from late, skipped and lost p
 from types import SimpleNamespace
 
 from baxter_constrained_ctrl import cli
-from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
-from baxter_constrained_ctrl.bagtools.replay import _halts, replay_bag
+from baxter_constrained_ctrl.bagtools.analysis import (analyze_bag, collect, read_records,
+                                                       run_config)
+from baxter_constrained_ctrl.bagtools.replay import _halts, replay_bag, replay_run
+from baxter_constrained_ctrl.errors import BagError
 from helpers import BAGS, damaged_sample
 import numpy as np
 import pytest
@@ -22,6 +24,19 @@ def test_a_simulated_bag_replays_exactly_and_alpha_matters(simulated_qp_run):
     assert replay_bag(bag)['max_abs_difference_rad_s'] == 0.0
     other = replay_bag(bag, overrides={'alpha': 1.0})
     assert other['max_abs_difference_rad_s'] > 1e-3            # alpha matters
+
+
+def test_a_run_that_followed_streamed_inputs_is_refused_with_the_reason(simulated_qp_run):
+    # the recorder keeps ~/tool_target and ~/tool_velocity; their run has no built-in path
+    _, bag = simulated_qp_run
+    records, _ = read_records(bag)
+    config = run_config(bag)
+    streamed = ('/controller_node/tool_velocity', SimpleNamespace(), records[-1][2])
+    data = collect([*records, streamed], list(config.joints), config.joint_state_topic,
+                   config.resolved_command_topic)
+    with pytest.raises(BagError, match=r'streamed inputs \(1 on /controller_node/'
+                       r'tool_velocity\): replay rebuilds the built-in trajectory only'):
+        replay_run(data, config)
 
 
 @pytest.mark.parametrize('name', SAMPLES)

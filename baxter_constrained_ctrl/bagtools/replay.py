@@ -22,10 +22,14 @@ from .analysis import (collect, METRICS, read_records, run_config, run_starts,
 from ..errors import BagError, SingularConfiguration
 from ..factory import (build_constrained_arm, build_controller, build_trajectory,
                        constraint_anchor)
-from ..interface import Metric, theta_dot_metrics
+from ..interface import (Metric, private_name, theta_dot_metrics, TOOL_TARGET_TOPIC,
+                         TOOL_VELOCITY_TOPIC)
 from ..params import ControllerConfig, load_config
 from ..runtime.period import acting_latency_s, compute_period
 from ..runtime.prediction import CommandHistory
+
+STREAMED = (private_name(TOOL_TARGET_TOPIC), private_name(TOOL_VELOCITY_TOPIC))
+"""The streamed inputs' topics: a run that followed them replays no built-in path."""
 
 
 def replay_bag(bag: str | Path, config_file: str | None = None,
@@ -57,6 +61,11 @@ def replay_run(data, config: ControllerConfig) -> dict:
         raise BagError(f'the run followed {len(data.goals)} goal(s) given at run time '
                        '(~/goal_records): replay rebuilds the built-in trajectory only; '
                        '`baxter_ctrl analyze` checks each goal against the joint states')
+    streamed = {t: data.topics[t] for t in STREAMED if data.topics.get(t)}
+    if streamed:
+        raise BagError('the run followed streamed inputs (' + ', '.join(
+            f'{n} on {t}' for t, n in streamed.items()) + '): replay rebuilds the built-in '
+            'trajectory only; `baxter_ctrl analyze` reads the joint states it reached')
     joints = list(config.joints)
     starts = run_starts(data)
     tracking = [(stamp, m) for stamp, m in data.metrics
