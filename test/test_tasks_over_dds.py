@@ -17,7 +17,8 @@ import time
 from baxter_constrained_ctrl.factory import build_constrained_arm, constraint_plane
 from baxter_constrained_ctrl.interface import (CONTROLLER_NODE, DESIRED_TOPIC, DIAGNOSTICS_TOPIC,
                                                FOLLOW_TOOL_PATH_ACTION, JOINT_STATE_TOPIC,
-                                               private_name, START_SERVO_SERVICE, STOP_SERVICE,
+                                               Metric, METRICS_TOPIC, private_name,
+                                               START_SERVO_SERVICE, STOP_SERVICE,
                                                TOOL_TARGET_TOPIC, TOOL_VELOCITY_TOPIC)
 from baxter_constrained_ctrl.nodes.processes import NODES, start_node, stop_node
 from baxter_constrained_ctrl.nodes.send_path import goal_msg
@@ -37,12 +38,13 @@ NAN3 = np.full((1, 3), np.nan)
 STILL_M_S = 1e-3
 """A tool slower than this is at rest [m/s]."""
 LIMITS = {
-    'kinematic': {'still_m_s': STILL_M_S, 'constraint_mm': 0.1, 'servo_speed_share': 1.005},
+    'kinematic': {'still_m_s': STILL_M_S, 'constraint_mm': 0.1, 'servo_speed_share': 1.01},
     'dynamic': {'still_m_s': 5e-3, 'constraint_mm': 0.2, 'servo_speed_share': 1.15},
 }
 """
-What each plant is held to where the two differ: the kinematic arm moves as commanded
-and is held to the figures asked of the interfaces; the dynamic arm (MuJoCo, Baxter's
+What each plant is held to where the two differ. The kinematic arm moves as commanded and
+is held to the figures asked of the interfaces (its speed to 1 %: the cap acts on the
+command at the pose predicted for it; 1.004 seen). The dynamic arm (MuJoCo, Baxter's
 inertias behind 30 ms velocity servos, FORMULATION section 12) lags its commands and its
 coupled joints leak the QP's self-motion into C and the tool. Its limits are what it
 reached here with a margin, not targets: C up to 0.14 mm off its plane, the tool up to
@@ -84,6 +86,7 @@ class Arm:
         self.node = node = rclpy.create_node('tasks_over_dds_test', context=self.context)
         self.lock = threading.Lock()
         self.states, self.commands, self.desired, self.modes = [], [], [], []
+        self.paused = []                  # (arrival, the run's paused time so far [s])
         joints = list(config.joints)
 
         def state(msg):
@@ -107,6 +110,12 @@ class Arm:
         node.create_subscription(PointStamped, private_name(DESIRED_TOPIC), lambda m: self._keep(
             self.desired, np.array([m.point.x, m.point.y, m.point.z])), 1000)
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, diagnostics, 10)
+
+        def metrics(msg):
+            values = dict(zip(msg.name, msg.position))
+            if Metric.PAUSED_S in values:
+                self._keep(self.paused, values[Metric.PAUSED_S])
+        node.create_subscription(JointState, private_name(METRICS_TOPIC), metrics, 1000)
         self.action = ActionClient(node, FollowToolPath, private_name(FOLLOW_TOOL_PATH_ACTION))
         self.services = {name: node.create_client(Trigger, private_name(name))
                          for name in (START_SERVO_SERVICE, STOP_SERVICE)}
@@ -210,6 +219,18 @@ class Arm:
         moving = [t for t, p in rows if np.linalg.norm(p - last) > 1e-6]
         return (max(moving, default=rows[0][0]), last)
 
+    def paused_since(self, since: float) -> float:
+        """
+        Return how long the run's task clock stood still since ``since`` [s].
+
+        A controller starved of joint states (a busy machine) pauses its task: the stop
+        then ends that much later on the wall clock.
+        """
+        with self.lock:
+            before = [p for t, p in self.paused if t < since]
+            after = [p for t, p in self.paused if t >= since]
+        return max(after[-1] - (before[-1] if before else after[0]), 0.0) if after else 0.0
+
     @staticmethod
     def wait(seconds: float) -> None:
         time.sleep(seconds)
@@ -276,7 +297,9 @@ def test_cancel_mid_path_brings_the_arm_to_rest_within_stop_time_and_holds(arm):
     assert answer.error_code == FollowToolPath.Result.STOPPED, answer.error_string
     assert 'canceled' in answer.error_string
     assert answer.max_error > 0 and answer.w_m > 0 and answer.w_c > 0        # its statistics
-    at_rest = canceled + arm.config.stop_time + 2 * arm.period_s
+    arm.wait(arm.config.stop_time + 0.3)
+    at_rest = (canceled + arm.config.stop_time + 2 * arm.period_s
+               + arm.paused_since(canceled))
     arm.wait(max(at_rest + 1.3 - time.monotonic(), 0.0))
     speed = np.max(arm.tool_speeds(at_rest))
     assert speed < judged(arm, 'still_m_s', speed)
@@ -347,18 +370,20 @@ def test_a_velocity_stream_of_2_cm_s_for_2_s_moves_the_tool_4_cm_then_rests(arm)
     while time.monotonic() < end:
         arm.stream_velocity([0.0, 0.0, 0.02])
         time.sleep(0.02)
-    arm.wait(arm.config.servo_timeout + 1.5)
-    ended = time.monotonic()
-    arm.call(STOP_SERVICE)
-    tool = arm.window(started, ended)[3]
-    moved = tool[-1] - start
-    assert abs(moved[2] - 0.04) <= 2e-3 and np.linalg.norm(moved[:2]) <= 1e-3
     # the inputs stopped: at rest once servo_timeout and the stop profile have passed
     limits = ServoLimits(arm.config.servo_max_speed, arm.config.servo_max_acceleration,
                          arm.config.servo_max_jerk)
     stop_s = servo_to_velocity(Sample(np.zeros(3), np.array([0.0, 0.0, 0.02])), np.zeros(3),
                                np.zeros(3), limits).duration_s
-    at_rest = end + arm.config.servo_timeout + stop_s + 2 * arm.period_s
+    arm.wait(arm.config.servo_timeout + stop_s + 0.5)
+    at_rest = (end + arm.config.servo_timeout + stop_s + 2 * arm.period_s
+               + arm.paused_since(end))
+    arm.wait(max(at_rest + 1.3 - time.monotonic(), 0.0))
+    ended = time.monotonic()
+    arm.call(STOP_SERVICE)
+    tool = arm.window(started, ended)[3]
+    moved = tool[-1] - start
+    assert abs(moved[2] - 0.04) <= 2e-3 and np.linalg.norm(moved[:2]) <= 1e-3
     speed = np.max(arm.tool_speeds(at_rest, ended))
     assert speed < judged(arm, 'still_m_s', speed)
     assert np.max(arm.tool_speeds(at_rest + 1.0, ended)) < STILL_M_S / 10
