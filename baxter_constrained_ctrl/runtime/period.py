@@ -86,7 +86,7 @@ def cap_tool_speed(command: Command, evaluation: Evaluation, cap_m_s: float,
     applied again from ``previous``, as the controller applied them. The loop caps the
     tool at ``servo_max_speed`` while it follows streamed inputs: their desired point is
     never faster, but the tool moves with it plus the controller's correction of the
-    error (the QP's, anywhere within its band: up to 15 % faster than the point, seen).
+    error (the QP's, anywhere within its band: 36 % faster than the point, seen offline).
     """
     speed = float(np.linalg.norm(evaluation.J_p @ command.theta_dot))
     if speed <= cap_m_s:

@@ -120,6 +120,7 @@ class Supervisor:
         self.latched = None
         self.paused_s = None
         self.paused_total_s = 0.0
+        self._resumed = None
 
     def pause(self, now_s: float, why: Fault | None = None) -> None:
         """
