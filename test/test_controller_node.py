@@ -37,6 +37,7 @@ from std_srvs.srv import Trigger
 TIMEOUT_S = 0.1          # joint_state_timeout of the bad- and lost-input scenarios
 PERIOD_S = 0.01
 MARGIN_S = 0.03          # DDS delivery and executor scheduling on a loaded 2-core machine
+LEASE_WAIT_S = 30.0      # a killed participant leaves the graph within its lease (20 s default)
 BAD_S = 0.2              # how long each bad joint state is published
 
 # The probe listens for Float64MultiArray on the default command topic, and one process
@@ -675,11 +676,21 @@ def test_mock_killed_and_restarted_the_controller_halts_until_start_no_jump(ros,
         reasons = ('resume_timeout', 'cannot resume')
         assert any('~/start' in s.message and any(r in s.message for r in reasons)
                    for s in probe.diagnostics)
-        restarted = time.monotonic()
         start = probe.node.create_client(Trigger, '/controller_node/start')
-        answer = start.call_async(Trigger.Request())
-        probe.spin_until(answer.done, 10.0, 'the answer of ~/start')
-        assert answer.result().success, answer.result().message
+        # the killed mock's publisher stays in the graph until its participant's lease
+        # runs out (Fast DDS, seconds): until then the controller refuses with two
+        # publishers of the joint states, as it should; ask again until it is gone
+        deadline = time.monotonic() + LEASE_WAIT_S
+        while True:
+            restarted = time.monotonic()
+            answer = start.call_async(Trigger.Request())
+            probe.spin_until(answer.done, 10.0, 'the answer of ~/start')
+            message = answer.result().message
+            if answer.result().success or 'nodes publish the joint states' not in message \
+                    or time.monotonic() > deadline:
+                break
+            probe.spin(0.5)
+        assert answer.result().success, message
         assert node.loop.mode == 'tracking'
         # the run asked for starts from the restarted mock's pose
         resumed_from = node.loop.trajectory.sample(0).position_m
