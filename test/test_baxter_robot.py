@@ -197,9 +197,18 @@ class Probe:
         return [m for t, m in self.commands if start <= t <= end]
 
     def joint_state_rate(self, seconds=1.0):
+        """
+        Return the mock's joint-state rate [Hz] over ``seconds``.
+
+        One over the median interval of their stamps, on the mock's own clock: a count of
+        arrivals in the window was 127 Hz for 200 once, this process being starved.
+        """
         start = time.monotonic()
         self.spin(seconds)
-        return sum(1 for t, _ in self.states if t >= start) / seconds
+        stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+                  for t, m in self.states if t >= start]
+        assert len(stamps) >= 10, f'{len(stamps)} joint states in {seconds} s'
+        return 1.0 / float(np.median(np.diff(stamps)))
 
     def arm_velocity(self):
         """Return the arm's velocities [rad/s] in the latest joint state (ARM_JOINTS order)."""

@@ -30,7 +30,6 @@ import time
 from baxter_core_msgs.msg import AssemblyState, JointCommand
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, UInt16
@@ -203,12 +202,7 @@ class MockBaxter(StartupParameters, Node):
         effort[self.index] = self.arm.effort
         msg = JointState(name=list(BAXTER_JOINTS), position=position.tolist(),
                          velocity=velocity.tolist(), effort=effort.tolist())
-        # stamped at the instant the plant was integrated to, as a robot stamps a
-        # measurement: read at publication, a stamp was several ms late whenever the
-        # process was preempted in between (the controller runs SCHED_FIFO beside it)
-        now_ns, ros_now = time.monotonic_ns(), self.get_clock().now()
-        lag_ns = max(now_ns - int(round(self.arm.clock_s * 1e9)), 0)
-        msg.header.stamp = (ros_now - Duration(nanoseconds=lag_ns)).to_msg()
+        msg.header.stamp = self.get_clock().now().to_msg()
         return msg
 
 
