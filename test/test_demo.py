@@ -413,8 +413,10 @@ def test_a_square_goal_over_dds_succeeds_and_the_bag_agrees_with_its_result(tmp_
         tmp_path / 'bag', ['/controller_node/metrics']))
     assert result['max_abs_error_after_settle_mm'] <= (1.5 if paused_s == 0.0 else 3.0)
     # C on its start plane; on the dynamic arm the QP's first half second (its self-motion
-    # starting against the servo lag) has reached 0.101 mm
-    assert result['max_constraint_error_mm'] <= (0.1 if plant == 'kinematic' else 0.15)
+    # starting against the servo lag) has reached 0.101 mm, and 0.198 mm in a run that a
+    # 0.3 s stall of the machine paused (the arm coasting on its last command meanwhile)
+    limit = 0.1 if plant == 'kinematic' else 0.15
+    assert result['max_constraint_error_mm'] <= (limit if paused_s == 0.0 else 2 * limit)
     (record,) = result['goals']
     assert record['error_code'] == 0 and record['periods'] > 1900
     assert record['agreement'] <= 0.01, record                    # every figure within 1 %

@@ -250,6 +250,12 @@ def pair(request, tmp_path_factory):
         wait_until(lambda: arm.modes and arm.modes[-1] == 'idle' and arm.states,
                    CONTROLLER_READY_S, lambda: f'the controller idle (heard {arm.modes[-1:]})')
         assert arm.action.wait_for_server(timeout_sec=10.0)
+        # idle is said before the controller has heard the mock (DDS discovery): ready
+        # once it takes a task, which needs a fresh joint state
+        wait_until(lambda: arm.call(START_SERVO_SERVICE, check=False).success, 30.0,
+                   'the controller to hear the mock (~/start_servo accepted)')
+        arm.call(STOP_SERVICE)
+        wait_until(lambda: arm.modes[-1] == 'idle', 5.0, 'the controller idle')
         yield arm
     finally:
         arm.close()
