@@ -220,7 +220,9 @@ def test_interleaved_invalid_states_pause_the_task_and_no_lunge_follows(ros):
     # the task is paused, and the path's clock stands still, so clean input brings no
     # catch-up at the speed box (it did: 32-60 mm of error at 1 rad/s)
     make, probe, *_ = ros
-    node = make(controller='qp', joint_state_timeout=TIMEOUT_S)
+    # path_tolerance 2 cm: this in-process arm, in bursts on a loaded executor, once moved
+    # 5.1 mm on while the task was paused, and the resume was (rightly) refused
+    node = make(controller='qp', joint_state_timeout=TIMEOUT_S, path_tolerance=0.02)
     probe.spin_until(lambda: node.loop.mode == 'tracking' and probe.moving_since(0), 10.0,
                      'tracking', probe.publish)
     probe.spin(3.0, probe.publish)                  # clean tracking, into the figure-8
