@@ -231,10 +231,6 @@ class Arm:
             after = [p for t, p in self.paused if t >= since]
         return max(after[-1] - (before[-1] if before else after[0]), 0.0) if after else 0.0
 
-    @staticmethod
-    def wait(seconds: float) -> None:
-        time.sleep(seconds)
-
 
 @pytest.fixture(scope='module', params=['kinematic', 'dynamic'])
 def pair(request, tmp_path_factory):
@@ -283,6 +279,11 @@ def plane_deviation_mm(arm, since: float, until: float = np.inf) -> float:
     return float(max(np.abs(plane.deviation_m(c)).max() for c in C)) * 1e3
 
 
+def sleep_until(instant_s: float) -> None:
+    """Sleep until ``instant_s`` on the monotonic clock (at once if it has passed)."""
+    time.sleep(max(instant_s - time.monotonic(), 0.0))
+
+
 def judged(arm, what: str, value: float) -> float:
     """Print ``value`` (the figure measured) for the log; return the plant's limit of it."""
     print(f'{arm.plant}: {what} {value:.4g}')
@@ -294,7 +295,7 @@ def test_cancel_mid_path_brings_the_arm_to_rest_within_stop_time_and_holds(arm):
     started = time.monotonic()
     handle = arm.send(along(4.0, [0.0, -0.04, 0.0]))
     result = arm.result_future(handle)
-    arm.wait(1.5)
+    time.sleep(1.5)
     assert np.max(arm.tool_speeds(time.monotonic() - 0.3)) > 5e-3       # moving
     canceled = time.monotonic()
     arm.cancel(handle)
@@ -303,10 +304,10 @@ def test_cancel_mid_path_brings_the_arm_to_rest_within_stop_time_and_holds(arm):
     assert answer.error_code == FollowToolPath.Result.STOPPED, answer.error_string
     assert 'canceled' in answer.error_string
     assert answer.max_error > 0 and answer.w_m > 0 and answer.w_c > 0        # its statistics
-    arm.wait(arm.config.stop_time + 0.3)
+    time.sleep(arm.config.stop_time + 0.3)
     at_rest = (canceled + arm.config.stop_time + 2 * arm.period_s
                + arm.paused_since(canceled))
-    arm.wait(max(at_rest + 1.3 - time.monotonic(), 0.0))
+    sleep_until(at_rest + 1.3)
     speed = np.max(arm.tool_speeds(at_rest))
     assert speed < judged(arm, 'still_m_s', speed)
     assert np.max(arm.tool_speeds(at_rest + 1.0)) < STILL_M_S / 10      # a second later
@@ -322,12 +323,12 @@ def test_a_second_goal_and_a_streamed_target_each_preempt_a_goal_without_a_jump(
     from baxter_constrained_ctrl_msgs.action import FollowToolPath
     started = time.monotonic()
     first = arm.result_future(arm.send(along(4.0, [0.0, 0.0, 0.04])))
-    arm.wait(1.0)
+    time.sleep(1.0)
     second = arm.result_future(arm.send(along(4.0, [0.0, 0.03, 0.0])))
     wait_until(first.done, 10.0, 'the first result')
     assert first.result().result.error_code == FollowToolPath.Result.ABORTED
     assert 'preempted' in first.result().result.error_string
-    arm.wait(1.0)
+    time.sleep(1.0)
     target = arm.now_tool()
     arm.call(START_SERVO_SERVICE)                  # a streamed target from here on
     wait_until(second.done, 10.0, 'the second result')
@@ -353,7 +354,7 @@ def test_a_5_cm_target_step_is_reached_never_faster_than_the_servo_speed_then_re
         arm.stream_target(target)
         time.sleep(0.02)
     stopped = time.monotonic()
-    arm.wait(arm.config.servo_timeout + 1.5)
+    time.sleep(arm.config.servo_timeout + 1.5)
     ended = time.monotonic()                       # servoing ends: the run's states
     arm.call(STOP_SERVICE)
     tool = arm.window(started, ended)[3]
@@ -381,10 +382,10 @@ def test_a_velocity_stream_of_2_cm_s_for_2_s_moves_the_tool_4_cm_then_rests(arm)
                          arm.config.servo_max_jerk)
     stop_s = servo_to_velocity(Sample(np.zeros(3), np.array([0.0, 0.0, 0.02])), np.zeros(3),
                                np.zeros(3), limits).duration_s
-    arm.wait(arm.config.servo_timeout + stop_s + 0.5)
+    time.sleep(arm.config.servo_timeout + stop_s + 0.5)
     at_rest = (end + arm.config.servo_timeout + stop_s + 2 * arm.period_s
                + arm.paused_since(end))
-    arm.wait(max(at_rest + 1.3 - time.monotonic(), 0.0))
+    sleep_until(at_rest + 1.3)
     ended = time.monotonic()
     arm.call(STOP_SERVICE)
     tool = arm.window(started, ended)[3]
@@ -406,9 +407,9 @@ def test_at_the_end_of_a_path_the_tool_settles_within_the_goal_tolerance_in_1_s(
     result = arm.result_future(arm.send(along(3.0, [0.0, 0.02, -0.02])))
     wait_until(result.done, 15.0, 'the result')
     assert result.result().result.error_code == FollowToolPath.Result.SUCCESSFUL
-    arm.wait(0.5)
+    time.sleep(0.5)
     rest_from, desired = arm.desired_at_rest_since(started)
-    arm.wait(max(rest_from + 1.5 - time.monotonic(), 0.0))
+    sleep_until(rest_from + 1.5)
     assert np.linalg.norm(desired - start - [0.0, 0.02, -0.02]) < 2e-3     # relative to it
     assert np.max(np.linalg.norm(arm.window(rest_from + 1.0)[3] - desired, axis=1)) <= 1e-4
     deviation = plane_deviation_mm(arm, started)
