@@ -24,6 +24,12 @@ BAXTER_JOINTS: tuple[str, ...] = (
     'right_e0', 'right_e1', 'right_s0', 'right_s1', 'right_w0', 'right_w1', 'right_w2',
     'r_gripper_l_finger_joint', 'r_gripper_r_finger_joint', 'torso_t0')
 """Every joint Baxter publishes on /robot/joint_states, in Baxter's (alphabetical) order."""
+STEP_ROUNDING = 1e-6
+"""
+A step due within this share of a step is due: the clock adds ``step_s`` in floating point,
+and ten 1 ms steps fall short of 10 ms by about 1e-15 s, which truncation would count as
+nine (the plant then lags its caller by a step, and moves 11 steps in some other period).
+"""
 
 
 def check_within_limits(arm: ArmModel, q: npt.ArrayLike) -> np.ndarray:
@@ -63,7 +69,7 @@ class FixedStepPlant:
         if self.clock_s is None or now_s < self.clock_s:
             self.clock_s = now_s
             return
-        steps = int((now_s - self.clock_s) / step_s)
+        steps = int((now_s - self.clock_s) / step_s + STEP_ROUNDING)
         for _ in range(steps):
             self.clock_s += step_s
             self.integrate(self.clock_s, step_s)
