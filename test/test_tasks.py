@@ -87,10 +87,11 @@ def test_a_streamed_target_is_reached_and_held_within_the_goal_tolerance(control
     t, e = errors(records)
     speeds = np.linalg.norm(np.diff([r.p_d for r in records], axis=0), axis=1) / np.diff(t)
     assert speeds.max() <= 0.05 * 1.001                 # the desired point, never faster
-    # the tool too: its commanded speed is capped in servo mode (cap_tool_speed); the
-    # kinematic arm moves as commanded, the dynamic arm's coupled servos add up to 3 %
+    # the tool too: its commanded speed is capped in servo mode (cap_tool_speed), over
+    # the whole period; the dynamic arm lags it
     tool = np.linalg.norm(np.diff([r.p for r in records], axis=0), axis=1) / np.diff(t)
-    assert tool.max() <= 0.05 * (1.005 if plant == 'kinematic' else 1.05)
+    print(f'{controller} {plant}: tool speed / servo_max_speed {tool.max() / 0.05:.4f}')
+    assert tool.max() <= 0.05 * 1.001
     assert e[t > 3.0].max() <= 1e-4
     assert np.linalg.norm(records[-1].p - (state['p0'] + [0.0, -0.02, 0.0])) <= 1e-4
 

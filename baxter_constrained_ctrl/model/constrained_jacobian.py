@@ -154,6 +154,10 @@ class ConstrainedArm:
         return ConstraintAnchor(np.array(evaluation.constraint_position_m), R_C0,
                                 self.constraint.H @ R_C0.T)
 
+    def tool_jacobian(self, q: npt.ArrayLike) -> np.ndarray:
+        """Return ``J_p(q)``: the tool point's translational Jacobian in ``B``, (3, n) [m/rad]."""
+        return self.arm.compute(q).jacobian(TOOL, 'base', translational=True)
+
     def evaluate(self, q: npt.ArrayLike, gradients: bool = True,
                  anchor: ConstraintAnchor | None = None) -> Evaluation:
         r"""

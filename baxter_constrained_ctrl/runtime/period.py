@@ -14,7 +14,7 @@ clock, a recording's joint states and its metrics, the simulated arm.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -69,30 +69,37 @@ def compute_period(system: ConstrainedArm, controller: Controller, history: Comm
     evaluation = system.evaluate(q_hat, controller.needs_gradients, anchor)
     command = controller.compute(evaluation, t_s + latency_s, history.latest())
     if tool_speed_cap_m_s is not None:
-        command = cap_tool_speed(command, evaluation, tool_speed_cap_m_s, controller.limits,
+        ending = predict(q_hat, command.theta_dot * controller.dt_s, system.arm)
+        command = cap_tool_speed(command, (evaluation.J_p, system.tool_jacobian(ending)),
+                                 q_hat, tool_speed_cap_m_s, controller.limits,
                                  controller.dt_s, history.latest())
     return PeriodOutcome(q_hat, evaluation, command, acting_s)
 
 
-def cap_tool_speed(command: Command, evaluation: Evaluation, cap_m_s: float,
-                   limits: JointLimits, dt_s: float, previous: np.ndarray | None) -> Command:
+def cap_tool_speed(command: Command, jacobians: Sequence[np.ndarray], q: np.ndarray,
+                   cap_m_s: float, limits: JointLimits, dt_s: float,
+                   previous: np.ndarray | None) -> Command:
     r"""
     Return ``command`` with the tool's speed at most ``cap_m_s`` [m/s] (doc/tasks.md).
 
-    .. math:: \dot\theta \leftarrow \dot\theta\,\min(1, v_{cap} / \|J_p \dot\theta\|)
+    .. math:: \dot\theta \leftarrow \dot\theta\,\min\big(1, v_{cap} /
+              \max_i \|J_{p,i} \dot\theta\|\big)
 
-    One factor on every joint: the direction is kept, and so are the chain constraint's
-    rows (linear in ``theta_dot``); the joint limits and the acceleration bound are then
-    applied again from ``previous``, as the controller applied them. The loop caps the
-    tool at ``servo_max_speed`` while it follows streamed inputs: their desired point is
-    never faster, but the tool moves with it plus the controller's correction of the
-    error (the QP's, anywhere within its band: 36 % faster than the point, seen offline).
+    ``jacobians``: the tool's ``J_p`` (base frame, 3 x n) at the poses the command acts
+    over, the period's first and last (``q`` [rad] the first), so that the tool keeps to
+    the cap all through the period, not only where it begins. One factor on every joint:
+    the direction is kept, and so are the chain constraint's rows (linear in
+    ``theta_dot``); the joint limits and the acceleration bound are then applied again
+    from ``previous``, as the controller applied them. The loop caps the tool at
+    ``servo_max_speed`` while it follows streamed inputs: their desired point is never
+    faster, but the tool moves with it plus the controller's correction of the error (the
+    QP's, anywhere within its band: 36 % faster than the point, seen offline).
     """
-    speed = float(np.linalg.norm(evaluation.J_p @ command.theta_dot))
+    speed = max(float(np.linalg.norm(J @ command.theta_dot)) for J in jacobians)
     if speed <= cap_m_s:
         return command
     note = f'tool speed {speed:.3g} m/s capped at {cap_m_s:g} m/s'
-    capped = limits.limit(command.theta_dot * (cap_m_s / speed), evaluation.q, dt_s,
+    capped = limits.limit(command.theta_dot * (cap_m_s / speed), q, dt_s,
                           command.status, command.detail, previous=previous)
     return capped._replace(detail=f'{capped.detail}; {note}' if capped.detail else note)
 
