@@ -18,8 +18,11 @@ controller_node:
     qp_speed_limit: 0.3                  # start slow [rad/s]; the default is 1.0
     autostart: false                     # track only on `ros2 service call .../start`
     joint_state_timeout: 0.1
+    command_latency: 0.03                # Baxter's velocity servos lag 20-40 ms: computed
+                                         # for where the arm will be (doc/tasks.md)
 
 mock_baxter:
   ros__parameters:
     command_type: baxter_joint_command
     command_topic: ''
+    plant: dynamic                       # Baxter's inertias behind 30 ms velocity servos

@@ -26,6 +26,13 @@ ROOT = Path(__file__).resolve().parent.parent
 BAGS = ROOT / 'bags'
 NODE_MODULES = {'controller_node': 'baxter_constrained_ctrl.nodes.controller_node',
                 'mock_baxter': 'baxter_constrained_ctrl.nodes.mock_baxter'}
+ARM_LAG = {'kinematic': {}, 'dynamic': {'command_latency': 0.03}}
+"""
+The controller's estimate of each plant's lag (its ``command_latency``): none for the
+kinematic arm; the dynamic arm's velocity servos lag 30 ms (the mock's
+``servo_time_constant``), and a first-order lag acts as a delay of its time constant
+(doc/tasks.md, "An arm whose servos lag").
+"""
 
 CAMPAIGN: list[dict] = []
 """The reliability table's rows of this test run (written out by conftest.py)."""

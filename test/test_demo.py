@@ -22,11 +22,12 @@ from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
 from baxter_constrained_ctrl.bagtools.replay import replay_bag
 from baxter_constrained_ctrl.errors import BagError, BaxterCtrlError
+from baxter_constrained_ctrl.interface import JOINT_STATE_TOPIC
 from baxter_constrained_ctrl.nodes.demo import (_parameter_file, _wait_until_done, run_demo,
                                                 START_RETRIES)
 from baxter_constrained_ctrl.resources import config_path
 from baxter_constrained_ctrl.task import ToolPathGoal
-from helpers import record_row, wait_until
+from helpers import ARM_LAG, record_row, wait_until
 from mcap.reader import make_reader
 import numpy as np
 import pytest
@@ -401,22 +402,32 @@ SQUARE = ToolPathGoal(np.array([5.0, 10.0, 15.0, 20.0]),
 
 @pytest.mark.parametrize('plant', ['kinematic', 'dynamic'])
 def test_a_square_goal_over_dds_succeeds_and_the_bag_agrees_with_its_result(tmp_path, plant):
-    # mock_baxter (its own process, its own clock) as the arm; the result against the
-    # recorded joint states, recomputed by analyze
-    result = run_demo(None, None, str(tmp_path / 'bag'), {'qp_time_limit': 0.0},
-                      log=lambda line: None, mock_overrides={'plant': plant}, goal=SQUARE)
+    # mock_baxter (its own process, its own clock) as the arm, the controller told of its
+    # servos' lag (ARM_LAG); the result against the recorded joint states, recomputed by
+    # analyze
+    result = run_demo(None, None, str(tmp_path / 'bag'),
+                      {'qp_time_limit': 0.0, **ARM_LAG[plant]}, log=lambda line: None,
+                      mock_overrides={'plant': plant}, goal=SQUARE)
+    print(f"{plant}: C {result['max_constraint_error_mm']:.4g} mm, max |e| after settle "
+          f"{result['max_abs_error_after_settle_mm']:.4g} mm")
     goal = result['goal']
     assert goal['code'] == 'SUCCESSFUL', goal
-    # judged where the controller ran on time: a machine that starved it of joint states
-    # for joint_state_timeout paused the task (it resumes on its path, a little off)
+    # judged where both nodes ran on time: a machine that starved the controller of joint
+    # states for joint_state_timeout paused the task (it resumes on its path, a little
+    # off); one that stalled the mock for more than five periods (its states 66 ms apart
+    # under the whole suite's load; up to 47 ms in quiet runs) took the dynamic arm 0.59 mm
+    # out of its band (1.59 mm; 1.11-1.22 mm in quiet runs)
     paused_s = max(dict(zip(m.name, m.position))['paused_s'] for _, m, _ in read_bag(
         tmp_path / 'bag', ['/controller_node/metrics']))
-    assert result['max_abs_error_after_settle_mm'] <= (1.5 if paused_s == 0.0 else 3.0)
-    # C on its start plane; on the dynamic arm the QP's first half second (its self-motion
-    # starting against the servo lag) has reached 0.101 mm, and 0.198 mm in a run that a
-    # 0.3 s stall of the machine paused (the arm coasting on its last command meanwhile)
-    limit = 0.1 if plant == 'kinematic' else 0.15
-    assert result['max_constraint_error_mm'] <= (limit if paused_s == 0.0 else 2 * limit)
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m, _ in read_bag(
+        tmp_path / 'bag', [JOINT_STATE_TOPIC])]
+    on_time = paused_s == 0.0 and np.max(np.diff(stamps)) <= 0.05
+    assert result['max_abs_error_after_settle_mm'] <= (1.5 if on_time else 3.0)
+    # C on its start plane, both plants (the dynamic arm reached 0.066-0.070 mm; 0.11-0.125
+    # with no lag estimate); twice that in a run that a stall of the machine paused (0.198
+    # mm after a 0.3 s stall: the arm coasting on its last command meanwhile)
+    limit = 0.1
+    assert result['max_constraint_error_mm'] <= (limit if on_time else 2 * limit)
     (record,) = result['goals']
     assert record['error_code'] == 0 and record['periods'] > 1900
     assert record['agreement'] <= 0.01, record                    # every figure within 1 %

@@ -27,7 +27,7 @@ from baxter_constrained_ctrl.resources import config_path
 from baxter_constrained_ctrl.task import ToolPathGoal
 from baxter_constrained_ctrl.task.servo import servo_to_velocity, ServoLimits
 from baxter_constrained_ctrl.trajectory import Sample
-from helpers import wait_until
+from helpers import ARM_LAG, wait_until
 import numpy as np
 import pytest
 import yaml
@@ -39,17 +39,18 @@ STILL_M_S = 1e-3
 """A tool slower than this is at rest [m/s]."""
 LIMITS = {
     'kinematic': {'still_m_s': STILL_M_S, 'constraint_mm': 0.1, 'servo_speed_share': 1.01},
-    'dynamic': {'still_m_s': 5e-3, 'constraint_mm': 0.2, 'servo_speed_share': 1.15},
+    'dynamic': {'still_m_s': 2.5e-3, 'constraint_mm': 0.15, 'servo_speed_share': 1.005},
 }
 """
 What each plant is held to where the two differ. The kinematic arm moves as commanded and
 is held to the figures asked of the interfaces (its speed to 1 %: the cap acts on the
-command at the pose predicted for it; 1.004 seen). The dynamic arm (MuJoCo, Baxter's
-inertias behind 30 ms velocity servos, FORMULATION section 12) lags its commands and its
-coupled joints leak the QP's self-motion into C and the tool. Its limits are what it
-reached here with a margin, not targets: C up to 0.14 mm off its plane, the tool up to
-7 % faster than its capped command, and at up to 2.7 mm/s at stop_time + 2 periods
-after a cancel or a stream's stop (below 0.1 mm/s a second later, as the kinematic arm).
+command over the period it is meant for, and the commands reach the mock a little later;
+1.004 seen). The dynamic arm (MuJoCo, Baxter's inertias behind 30 ms velocity servos,
+FORMULATION section 12; the controller given that lag, ARM_LAG) is held to the cap; where
+its limits are wider they are what it reached here with a margin, not targets (its joints
+couple, doc/tasks.md "Measured over DDS"): the tool at up to 1.7 mm/s when a stream's
+stop is due (0.87 mm/s after a cancel; below 0.1 mm/s a second later), C up to 0.106 mm
+off its plane when a goal preempts another.
 """
 
 
@@ -236,7 +237,8 @@ class Arm:
 def pair(request, tmp_path_factory):
     """Start mock_baxter (the plant) and controller_node (QP, idle until a task comes)."""
     document, config = two_node_parameters(config_path('controller'), {
-        'autostart': False, 'qp_time_limit': 0.0}, {'plant': request.param})
+        'autostart': False, 'qp_time_limit': 0.0, **ARM_LAG[request.param]},
+        {'plant': request.param})
     params = tmp_path_factory.mktemp(f'tasks_{request.param}') / 'parameters.yaml'
     params.write_text(yaml.safe_dump(document))
     children = [start_node(name, params, dict(os.environ)) for name in NODES]
