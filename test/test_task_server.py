@@ -9,7 +9,7 @@ goals are sent by an rclpy ActionClient and judged from the arm's positions
 import time
 
 from baxter_constrained_ctrl.factory import build_constrained_arm
-from baxter_constrained_ctrl.nodes.task_server import seconds_to_duration
+from baxter_constrained_ctrl.nodes.goal_messages import seconds_to_duration
 from baxter_constrained_ctrl.params import load_config
 from baxter_constrained_ctrl_msgs.action import FollowToolPath
 from baxter_constrained_ctrl_msgs.msg import ToolPathPoint

@@ -20,8 +20,8 @@ from baxter_constrained_ctrl.interface import (CONTROLLER_NODE, DESIRED_TOPIC, D
                                                Metric, METRICS_TOPIC, private_name,
                                                START_SERVO_SERVICE, STOP_SERVICE,
                                                TOOL_TARGET_TOPIC, TOOL_VELOCITY_TOPIC)
+from baxter_constrained_ctrl.nodes.goal_messages import goal_msg
 from baxter_constrained_ctrl.nodes.processes import NODES, start_node, stop_node
-from baxter_constrained_ctrl.nodes.send_path import goal_msg
 from baxter_constrained_ctrl.params import two_node_parameters
 from baxter_constrained_ctrl.resources import config_path
 from baxter_constrained_ctrl.task import ToolPathGoal

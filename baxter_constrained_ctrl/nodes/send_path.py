@@ -75,25 +75,6 @@ def goal_from_waypoints(times_s: np.ndarray, positions_m: np.ndarray, *, relativ
                         goal_time_tolerance_s=goal_time_tolerance_s)
 
 
-def goal_msg(goal: ToolPathGoal):
-    """Return the FollowToolPath goal message of ``goal``."""
-    from baxter_constrained_ctrl_msgs.action import FollowToolPath
-    from baxter_constrained_ctrl_msgs.msg import ToolPathPoint
-    from geometry_msgs.msg import Point, Vector3
-    from .task_server import seconds_to_duration
-    points = [ToolPathPoint(position=Point(x=p[0], y=p[1], z=p[2]),
-                            velocity=Vector3(x=v[0], y=v[1], z=v[2]),
-                            time_from_start=seconds_to_duration(t))
-              for t, p, v in zip(goal.times_s.tolist(), goal.positions_m.tolist(),
-                                 goal.velocities_m_s.tolist())]
-    msg = FollowToolPath.Goal(relative=goal.relative, points=points,
-                              path_tolerance=goal.path_tolerance_m,
-                              goal_tolerance=goal.goal_tolerance_m,
-                              goal_time_tolerance=seconds_to_duration(goal.goal_time_tolerance_s))
-    msg.header.frame_id = goal.frame
-    return msg
-
-
 def result_summary(result, canceled: bool = False) -> dict:
     """Return a FollowToolPath result as the command's JSON (lengths in mm)."""
     try:
@@ -176,6 +157,7 @@ class PathSender:
                 f = msg.feedback
                 on_feedback(f.progress, 1e3 * float(np.linalg.norm(
                     (f.error.x, f.error.y, f.error.z))))
+        from .goal_messages import goal_msg
         before = self.refusals
         msg = goal_msg(goal)
         answer = self._in_executor(
@@ -254,4 +236,4 @@ def send_path(goal: ToolPathGoal, controller: str = CONTROLLER_NODE,
         rclpy.try_shutdown()
 
 
-__all__ = ['goal_from_waypoints', 'goal_msg', 'PathSender', 'result_summary', 'send_path']
+__all__ = ['goal_from_waypoints', 'PathSender', 'result_summary', 'send_path']

@@ -17,13 +17,11 @@ for bags and ``analyze``. Callbacks only convert messages and call the loop.
 
 from __future__ import annotations
 
-import math
 import time
 
 from action_msgs.msg import GoalStatus
 from baxter_constrained_ctrl_msgs.action import FollowToolPath
 from baxter_constrained_ctrl_msgs.msg import GoalRecord
-from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PointStamped, TwistStamped
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -31,47 +29,13 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.task import Future
 from std_srvs.srv import Trigger
 
+from .goal_messages import goal_from_msg, result_msg, seconds_to_duration
 from ..interface import (BASE_FRAME, FOLLOW_TOOL_PATH_ACTION, GOAL_RECORDS_TOPIC, Metric,
                          START_SERVO_SERVICE, TOOL_TARGET_TOPIC, TOOL_VELOCITY_TOPIC)
-from ..task import GoalCode, GoalResult, ToolPathGoal
+from ..task import GoalCode, GoalResult
 
 RECORDS_KEPT = 100
 """~/goal_records keeps this many of the last goals' records for late subscribers."""
-
-
-def duration_s(duration: Duration) -> float:
-    """Convert a builtin_interfaces/Duration to seconds."""
-    return duration.sec + duration.nanosec * 1e-9
-
-
-def seconds_to_duration(seconds: float) -> Duration:
-    """Convert seconds (finite, >= 0) to a builtin_interfaces/Duration."""
-    whole = math.floor(seconds)
-    return Duration(sec=int(whole), nanosec=min(int(round((seconds - whole) * 1e9)), 999_999_999))
-
-
-def goal_from_msg(request) -> ToolPathGoal:
-    """Return the ROS-free goal of a FollowToolPath goal message (SI units)."""
-    points = request.points
-    return ToolPathGoal(
-        times_s=np.array([duration_s(p.time_from_start) for p in points], dtype=float),
-        positions_m=np.array([(p.position.x, p.position.y, p.position.z) for p in points],
-                             dtype=float).reshape(-1, 3),
-        velocities_m_s=np.array([(p.velocity.x, p.velocity.y, p.velocity.z) for p in points],
-                                dtype=float).reshape(-1, 3),
-        frame=request.header.frame_id, relative=request.relative,
-        path_tolerance_m=request.path_tolerance, goal_tolerance_m=request.goal_tolerance,
-        goal_time_tolerance_s=duration_s(request.goal_time_tolerance))
-
-
-def result_msg(result: GoalResult) -> FollowToolPath.Result:
-    """Return the action's result message of ``result``."""
-    s = result.statistics
-    return FollowToolPath.Result(
-        error_code=int(result.code), error_string=result.message,
-        max_error=s.max_error_m, rms_error=s.rms_error_m,
-        max_constraint_error=s.max_constraint_error_m, w_m=s.W_M, w_c=s.W_C,
-        fallbacks=s.fallbacks)
 
 
 class TaskServer:
@@ -245,4 +209,4 @@ class TaskServer:
             self.node.get_logger().warning(text)
 
 
-__all__ = ['duration_s', 'goal_from_msg', 'result_msg', 'seconds_to_duration', 'TaskServer']
+__all__ = ['TaskServer']
