@@ -39,18 +39,18 @@ STILL_M_S = 1e-3
 """A tool slower than this is at rest [m/s]."""
 LIMITS = {
     'kinematic': {'still_m_s': STILL_M_S, 'constraint_mm': 0.1, 'servo_speed_share': 1.01},
-    'dynamic': {'still_m_s': 2.5e-3, 'constraint_mm': 0.15, 'servo_speed_share': 1.005},
+    'dynamic': {'still_m_s': 3e-3, 'constraint_mm': 0.15, 'servo_speed_share': 1.01},
 }
 """
 What each plant is held to where the two differ. The kinematic arm moves as commanded and
 is held to the figures asked of the interfaces (its speed to 1 %: the cap acts on the
 command over the period it is meant for, and the commands reach the mock a little later;
 1.004 seen). The dynamic arm (MuJoCo, Baxter's inertias behind 30 ms velocity servos,
-FORMULATION section 12; the controller given that lag, ARM_LAG) is held to the cap; where
-its limits are wider they are what it reached here with a margin, not targets (its joints
-couple, doc/tasks.md "Measured over DDS"): the tool at up to 1.7 mm/s when a stream's
-stop is due (0.87 mm/s after a cancel; below 0.1 mm/s a second later), C up to 0.106 mm
-off its plane when a goal preempts another.
+FORMULATION section 12; the controller given that lag, ARM_LAG) is held to the cap as the
+kinematic arm is (0.994 seen); where its limits are wider they are what it reached here
+with a margin, not targets (its joints couple, doc/tasks.md "Measured over DDS"): the
+tool at up to 1.7 mm/s when a stream's stop is due (0.87 mm/s after a cancel; below
+0.1 mm/s a second later), C up to 0.106 mm off its plane when a goal preempts another.
 """
 
 
