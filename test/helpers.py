@@ -18,7 +18,7 @@ import time
 from typing import Callable
 
 from baxter_constrained_ctrl import cli
-from baxter_constrained_ctrl.params import load_config, PAPER_THETA0
+from baxter_constrained_ctrl.params import load_config, MOCK_SPECS, PAPER_THETA0
 import numpy as np
 
 THETA0 = np.array(PAPER_THETA0)
@@ -26,11 +26,12 @@ ROOT = Path(__file__).resolve().parent.parent
 BAGS = ROOT / 'bags'
 NODE_MODULES = {'controller_node': 'baxter_constrained_ctrl.nodes.controller_node',
                 'mock_baxter': 'baxter_constrained_ctrl.nodes.mock_baxter'}
-ARM_LAG = {'kinematic': {}, 'dynamic': {'command_latency': 0.03}}
+ARM_LAG = {'kinematic': {},
+           'dynamic': {'command_latency': MOCK_SPECS['servo_time_constant'].default}}
 """
 The controller's estimate of each plant's lag (its ``command_latency``): none for the
-kinematic arm; the dynamic arm's velocity servos lag 30 ms (the mock's
-``servo_time_constant``), and a first-order lag acts as a delay of its time constant
+kinematic arm; the dynamic arm's velocity servos lag the mock's ``servo_time_constant``
+(30 ms), and a first-order lag acts as a delay of its time constant
 (doc/tasks.md, "An arm whose servos lag").
 """
 

@@ -22,7 +22,7 @@ from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
 from baxter_constrained_ctrl.bagtools.replay import replay_bag
 from baxter_constrained_ctrl.errors import BagError, BaxterCtrlError
-from baxter_constrained_ctrl.interface import JOINT_STATE_TOPIC
+from baxter_constrained_ctrl.interface import JOINT_STATE_TOPIC, METRICS_TOPIC, private_name
 from baxter_constrained_ctrl.nodes.demo import (_parameter_file, _wait_until_done, run_demo,
                                                 START_RETRIES)
 from baxter_constrained_ctrl.resources import config_path
@@ -417,10 +417,12 @@ def test_a_square_goal_over_dds_succeeds_and_the_bag_agrees_with_its_result(tmp_
     # off); one that stalled the mock for more than five periods (its states 66 ms apart
     # under the whole suite's load; up to 47 ms in quiet runs) took the dynamic arm 0.59 mm
     # out of its band (1.59 mm; 1.11-1.22 mm in quiet runs)
-    paused_s = max(dict(zip(m.name, m.position))['paused_s'] for _, m, _ in read_bag(
-        tmp_path / 'bag', ['/controller_node/metrics']))
-    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m, _ in read_bag(
-        tmp_path / 'bag', [JOINT_STATE_TOPIC])]
+    metrics = private_name(METRICS_TOPIC)
+    recorded = list(read_bag(tmp_path / 'bag', [metrics, JOINT_STATE_TOPIC]))
+    paused_s = max(dict(zip(m.name, m.position))['paused_s']
+                   for topic, m, _ in recorded if topic == metrics)
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+              for topic, m, _ in recorded if topic == JOINT_STATE_TOPIC]
     on_time = paused_s == 0.0 and np.max(np.diff(stamps)) <= 0.05
     assert result['max_abs_error_after_settle_mm'] <= (1.5 if on_time else 3.0)
     # C on its start plane, both plants (the dynamic arm reached 0.066-0.070 mm; 0.11-0.125

@@ -26,8 +26,7 @@ TASK_PARAMETERS: tuple[ParameterSpec, ...] = (
     _S('servo_max_acceleration', 0.25, 'streamed inputs: acceleration limit (2-norm) '
        '[m/s^2]', lo=0.0, hi=10.0, positive=True, dynamic=True),
     _S('servo_max_jerk', 1.0, 'streamed inputs: jerk limit (2-norm) [m/s^3] (doc/tasks.md: an '
-       'arm whose servos lag)', lo=0.0,
-       hi=100.0, positive=True, dynamic=True),
+       'arm whose servos lag)', lo=0.0, hi=100.0, positive=True, dynamic=True),
     _S('servo_timeout', 0.2, 'streamed inputs: with none for this long the desired point '
        'comes to rest (within the limits above) and holds [s]', lo=0.0, hi=10.0,
        positive=True, dynamic=True),
