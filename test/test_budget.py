@@ -26,6 +26,16 @@ def test_the_whole_period_is_timed_and_fits_at_100_hz(controller):
     assert 0.0 < budget.median_s <= budget.p99_s < budget.budget_s == 0.005
 
 
+def test_the_periods_timed_are_a_run_the_arm_follows_not_failed_solves():
+    # 220 periods at 50 Hz are 4.4 s of the trajectory: an arm left at its start pose
+    # falls so far behind after about 3 s that the QP's error bound has no solution
+    config = load_config(None, {'controller': 'qp', 'rate_hz': 50.0})
+    loop = ControlLoop(config)
+    budget = measure_step(loop)
+    assert loop.mode == 'tracking' and loop.fallbacks == 0
+    assert 0.0 < budget.median_s <= budget.p99_s < budget.budget_s
+
+
 def test_overruns_over_one_percent_of_two_seconds_are_a_fault_that_clears():
     monitor = OverloadMonitor(0.01)
     t = 0.0

@@ -14,6 +14,8 @@ from collections import deque
 import time
 from typing import NamedTuple
 
+import numpy as np
+
 from .faults import Fault, FaultName
 from ..stats import distribution
 
@@ -52,15 +54,20 @@ def measure_step(loop, samples: int = 200) -> StepBudget:
     """
     Time ``samples`` periods of a scratch `ControlLoop` ``loop`` tracking from its start pose.
 
-    ``loop`` is used up: it is fed joint states at ``initial_joint_positions`` on a
-    simulated clock and started; each `ControlLoop.step` is timed by the thread's CPU
-    clock, what the step costs this machine, whatever else runs beside it at start-up
-    (a preemption then is no property of the step; `OverloadMonitor` watches the wall
-    clock while running). The first tenth, caches warming, is left out.
+    ``loop`` is used up: started at ``initial_joint_positions`` on a simulated clock, it
+    is fed the joint states of an arm that executes each command exactly,
+    ``theta_{k+1} = theta_k + theta_dot_k T``, so that the periods timed are the periods
+    of a run. (An arm left at its start pose would fall behind the trajectory until the
+    QP's error bound has no solution, after about 3 s, and the periods timed would be
+    failed solves of ``3 max_iter`` iterations, not the step.) Each `ControlLoop.step` is
+    timed by the thread's CPU clock, what the step costs this machine, whatever else runs
+    beside it at start-up (a preemption then is no property of the step;
+    `OverloadMonitor` watches the wall clock while running). The first tenth, caches
+    warming, is left out.
     """
     config = loop.config
     T = config.dt_s
-    q = list(config.initial_joint_positions)
+    q = np.array(config.initial_joint_positions, dtype=float)
     times = []
     for k in range(samples + samples // 10):
         now = k * T
@@ -68,8 +75,9 @@ def measure_step(loop, samples: int = 200) -> StepBudget:
         if k == 0 and not config.autostart:
             loop.start(now)
         started = time.thread_time()
-        loop.step(now)
+        output = loop.step(now)
         times.append(time.thread_time() - started)
+        q = q + output.theta_dot * T
     stats = distribution(times[samples // 10:])
     return StepBudget(stats['median'], stats['p99'], config.step_budget * T, T,
                       config.step_budget)
