@@ -2,10 +2,15 @@
 Start an installed controller_node beside an installed mock_baxter; time its first command.
 
 Both run as ``ros2 run`` would run them (``<prefix>/lib/baxter_constrained_ctrl/<exe>``
-with the given Python), with the default configuration. The time is measured from just
-before the controller's process starts to the arrival of its first
-std_msgs/Float64MultiArray on the command topic, and printed. Exit status 0 when that took
-at most ``--limit`` seconds, 1 otherwise (the nodes' output is printed then). Both child
+with the given Python), with the default configuration. The mock starts first; its time to
+its first joint state (Python, rclpy, the package and DDS, no kernels) is the floor of this
+machine. The controller starts once that state has arrived, so the two do not import side
+by side. The time is measured from just before the controller's process starts to the
+arrival of its first std_msgs/Float64MultiArray on the command topic, and printed with the
+floor. Exit status 0 when the controller's log says its kernels were loaded from the cache,
+none compiled, and its first command came within ``--limit`` seconds or, on a machine
+slower than the one the limit was set on, within ``--floor-factor`` times the floor; 1
+otherwise (the nodes' output is printed then). Both child
 processes are stopped on every way out (SIGINT, then SIGKILL after a grace period); while
 they run their process ids are in ``--pid-file``, for a caller to kill should this script
 itself be killed.
@@ -16,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
@@ -24,10 +30,15 @@ import time
 
 import rclpy
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 PACKAGE = 'baxter_constrained_ctrl'
 COMMAND_TOPIC = '/right_arm_velocity_controller/commands'
+JOINT_STATE_TOPIC = '/robot/joint_states'
+LOADED = re.compile(r'compiled kernels ready in [\d.]+ s: (\d+) loaded from the cache, '
+                    r'(\d+) compiled')
+"""The controller's account of its kernels (precompile.summary)."""
 STOP_GRACE_S = 5.0
 """How long a node may take to exit after SIGINT before it is killed [s]."""
 
@@ -58,6 +69,8 @@ def main() -> int:
     parser.add_argument('--python', default=sys.executable, help='the Python to run them')
     parser.add_argument('--limit', type=float, default=5.0,
                         help='the first command must arrive within this [s]')
+    parser.add_argument('--floor-factor', type=float, default=3.0,
+                        help="or within this many times the mock's start to its first state")
     parser.add_argument('--timeout', type=float, default=180.0,
                         help='give up waiting after this [s]')
     parser.add_argument('--pid-file', type=Path,
@@ -81,6 +94,9 @@ def main() -> int:
         node = Node('first_command_probe')
         node.create_subscription(Float64MultiArray, COMMAND_TOPIC,
                                  lambda msg: arrived.append(time.monotonic()), 10)
+        states: list[float] = []
+        node.create_subscription(JointState, JOINT_STATE_TOPIC,
+                                 lambda msg: states.append(time.monotonic()), 10)
 
         def start(exe: str) -> subprocess.Popen:
             with open(Path(logs.name) / f'{exe}.log', 'wb') as log:
@@ -92,7 +108,18 @@ def main() -> int:
                 args.pid_file.write_text(''.join(f'{c.pid}\n' for c in children))
             return child
 
-        start('mock_baxter')
+        mock_started = time.monotonic()
+        mock = start('mock_baxter')
+        while not states and time.monotonic() - mock_started < args.timeout:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if mock.poll() is not None:
+                break
+        if not states:
+            _stop(children)
+            print(f'FAIL: no joint state from the installed mock_baxter on {JOINT_STATE_TOPIC}')
+            print((Path(logs.name) / 'mock_baxter.log').read_text(errors='replace'))
+            return 1
+        floor = states[0] - mock_started
         started = time.monotonic()
         controller = start('controller_node')
         while not arrived and time.monotonic() - started < args.timeout:
@@ -109,9 +136,16 @@ def main() -> int:
             ok = False
         else:
             elapsed = arrived[0] - started
-            ok = elapsed <= args.limit
+            limit = max(args.limit, args.floor_factor * floor)
+            log = (Path(logs.name) / 'controller_node.log').read_text(errors='replace')
+            kernels = LOADED.search(log)
+            compiled = None if kernels is None else int(kernels.group(2))
+            ok = elapsed <= limit and compiled == 0
             print(f'{"ok" if ok else "FAIL"}: first command {elapsed:.2f} s after the '
-                  f'installed controller_node started (limit {args.limit:g} s)')
+                  f'installed controller_node started (limit {limit:.2f} s: {args.limit:g} '
+                  f"s or {args.floor_factor:g} x the mock's {floor:.2f} s to its first "
+                  f'state); kernels: '
+                  + ('no account in its log' if kernels is None else kernels.group(0)))
         # the controller's own account of its start; the mock's too when it failed
         for exe in ('controller_node',) if ok else ('controller_node', 'mock_baxter'):
             text = (Path(logs.name) / f'{exe}.log').read_text(errors='replace')
