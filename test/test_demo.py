@@ -18,11 +18,12 @@ import sys
 import threading
 import time
 
-from baxter_constrained_ctrl.bagtools.analysis import analyze_bag
+from baxter_constrained_ctrl.bagtools.analysis import (analyze_bag, analyze_run, collect,
+                                                       run_config, SETTLE_S)
 from baxter_constrained_ctrl.bagtools.bagio import read_bag
 from baxter_constrained_ctrl.bagtools.replay import replay_bag
 from baxter_constrained_ctrl.errors import BagError, BaxterCtrlError
-from baxter_constrained_ctrl.interface import JOINT_STATE_TOPIC, METRICS_TOPIC, private_name
+from baxter_constrained_ctrl.interface import Metric
 from baxter_constrained_ctrl.nodes.demo import (_parameter_file, _wait_until_done, run_demo,
                                                 START_RETRIES)
 from baxter_constrained_ctrl.resources import config_path
@@ -394,6 +395,38 @@ def test_demo_path_sends_the_file_as_a_goal_instead_of_the_figure_8(tmp_path):
     assert analyze_bag(bag)['duration_s'] < 10.0            # the goal's run, not the 40 s one
 
 
+def on_time_figures(bag: Path, gap_s: float = 0.05,
+                    recovery_s: float = 0.5) -> tuple[float, float, float]:
+    """
+    Return max |e| after settle and max C off its plane [mm] where both nodes ran on time.
+
+    Left out, from the joint states the bag recorded: from each gap of more than
+    ``gap_s`` between the mock's states (a stall of the mock) to ``recovery_s`` after it,
+    and each pause of the task (the controller starved of joint states) from
+    ``joint_state_timeout`` before it to ``recovery_s`` after it. Also the share of the
+    run's samples that remain.
+    """
+    config = run_config(bag)
+    data = collect(read_bag(bag), list(config.joints), config.joint_state_topic,
+                   config.resolved_command_topic)
+    origin = min(data.states)
+    stamps = (np.array(sorted(data.states)) - origin) * 1e-9
+    windows = [(a, b + recovery_s) for a, b in zip(stamps[:-1], stamps[1:]) if b - a > gap_s]
+    paused = [((t - origin) * 1e-9, m.get(Metric.PAUSED_S, 0.0)) for t, m in data.metrics]
+    windows += [(t - (p - p_before) - config.joint_state_timeout, t + recovery_s)
+                for (_, p_before), (t, p) in zip(paused, paused[1:]) if p > p_before]
+    _, series = analyze_run(data, config)
+
+    def on_time(times):
+        times = np.asarray(times)
+        return ~np.any([(a <= times) & (times <= b) for a, b in windows] or [False], axis=0)
+    times, errors = series['times_s'], series['error_times_s']
+    judged = on_time(times) & ~np.isnan(series['constraint_error_mm'])
+    settled = on_time(errors) & (errors >= errors[0] + SETTLE_S)
+    return (float(np.abs(series['errors_mm'][settled]).max()),
+            float(series['constraint_error_mm'][judged].max()), float(judged.mean()))
+
+
 SQUARE = ToolPathGoal(np.array([5.0, 10.0, 15.0, 20.0]),
                       np.array([[0, -0.05, 0], [0, -0.05, 0.05], [0, 0, 0.05], [0, 0, 0]]),
                       np.full((4, 3), np.nan), relative=True)
@@ -412,24 +445,19 @@ def test_a_square_goal_over_dds_succeeds_and_the_bag_agrees_with_its_result(tmp_
           f"{result['max_abs_error_after_settle_mm']:.4g} mm")
     goal = result['goal']
     assert goal['code'] == 'SUCCESSFUL', goal
-    # judged where both nodes ran on time: a machine that starved the controller of joint
-    # states for joint_state_timeout paused the task (it resumes on its path, a little
-    # off); one that stalled the mock for more than five periods (its states 66 ms apart
-    # under the whole suite's load; up to 47 ms in quiet runs) took the dynamic arm 0.59 mm
-    # out of its band (1.59 mm; 1.11-1.22 mm in quiet runs)
-    metrics = private_name(METRICS_TOPIC)
-    recorded = list(read_bag(tmp_path / 'bag', [metrics, JOINT_STATE_TOPIC]))
-    paused_s = max(dict(zip(m.name, m.position))['paused_s']
-                   for topic, m, _ in recorded if topic == metrics)
-    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-              for topic, m, _ in recorded if topic == JOINT_STATE_TOPIC]
-    on_time = paused_s == 0.0 and np.max(np.diff(stamps)) <= 0.05
-    assert result['max_abs_error_after_settle_mm'] <= (1.5 if on_time else 3.0)
-    # C on its start plane, both plants (the dynamic arm reached 0.066-0.070 mm; 0.11-0.125
-    # with no lag estimate); twice that in a run that a stall of the machine paused (0.198
-    # mm after a 0.3 s stall: the arm coasting on its last command meanwhile)
-    limit = 0.1
-    assert result['max_constraint_error_mm'] <= (limit if on_time else 2 * limit)
+    # judged where both nodes ran on time (on_time_figures); the whole run, stalls of a
+    # loaded machine included, within twice that (a 0.3 s stall paused the task: C 0.198
+    # mm, the arm coasting on its last command meanwhile; a 66 ms stall of the mock took
+    # the dynamic arm to 1.59 mm, 1.11-1.22 mm in quiet runs)
+    error_mm, constraint_mm, share = on_time_figures(tmp_path / 'bag')
+    print(f'{plant}: on time ({share:.0%} of the run): C {constraint_mm:.4g} mm, max |e| '
+          f'after settle {error_mm:.4g} mm')
+    assert share > 0.5, f'the machine disturbed {1 - share:.0%} of the run: nothing to judge'
+    # the tool within its band and a half; C on its start plane, both plants (the dynamic
+    # arm reached 0.066-0.070 mm; 0.11-0.125 with no lag estimate)
+    assert error_mm <= 1.5 and constraint_mm <= 0.1
+    assert result['max_abs_error_after_settle_mm'] <= 3.0
+    assert result['max_constraint_error_mm'] <= 0.2
     (record,) = result['goals']
     assert record['error_code'] == 0 and record['periods'] > 1900
     assert record['agreement'] <= 0.01, record                    # every figure within 1 %

@@ -250,9 +250,11 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
                 evaluations[stamp] = system.evaluate(states[stamp][0], False, anchor)
             except SingularConfiguration:
                 pass
-    deviation = [float(np.abs(starts[run_of[s]].deviation_m(
+    # C off its run's plane (line, point) [m], at each state that evaluates
+    deviation_at = {s: float(np.abs(starts[run_of[s]].deviation_m(
         evaluations[s].constraint_position_m)).max())
-        for s in stamps if evaluations[s] is not None]
+        for s in stamps if evaluations[s] is not None}
+    deviation = list(deviation_at.values())
     # rectangle rule, one sample per period as in simulate: the last sample gets the
     # period before it
     dt = np.diff(times, append=2 * times[-1] - times[-2]) if times.size > 1 else np.zeros(1)
@@ -294,6 +296,7 @@ def analyze_run(data: RunData, config: ControllerConfig) -> tuple[dict, dict]:
             float(evaluations[s].constraint_velocity(states[s][1])[0]) * 1e3
             if evaluations[s] is not None and states[s][1] is not None else np.nan
             for s in stamps],
+        'constraint_error_mm': np.array([deviation_at.get(s, np.nan) for s in stamps]) * 1e3,
         'error_times_s': np.array(error_times),
         'errors_mm': errors,
         'desired_m': np.array([p for _, p in desired]),
