@@ -1,5 +1,7 @@
 """runtime/budget.py: the step timed against its budget before a run, overruns during it."""
 
+import gc
+
 from baxter_constrained_ctrl.params import load_config
 from baxter_constrained_ctrl.runtime.budget import measure_step, OverloadMonitor, StepBudget
 from baxter_constrained_ctrl.runtime.control_loop import ControlLoop
@@ -34,6 +36,17 @@ def test_the_periods_timed_are_a_run_the_arm_follows_not_failed_solves():
     budget = measure_step(loop)
     assert loop.mode == 'tracking' and loop.fallbacks == 0
     assert 0.0 < budget.median_s <= budget.p99_s < budget.budget_s
+    assert gc.isenabled()                # off while timing, as in the node's periods
+
+
+def test_automatic_collection_stays_off_where_it_was_off():
+    config = load_config(None, {'controller': 'closed_form'})
+    gc.disable()
+    try:
+        measure_step(ControlLoop(config), samples=20)
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
 
 
 def test_overruns_over_one_percent_of_two_seconds_are_a_fault_that_clears():

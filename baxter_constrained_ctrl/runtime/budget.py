@@ -11,6 +11,7 @@ periods that overran (ran longer than T, or were skipped) in the last seconds.
 from __future__ import annotations
 
 from collections import deque
+import gc
 import time
 from typing import NamedTuple
 
@@ -62,22 +63,29 @@ def measure_step(loop, samples: int = 200) -> StepBudget:
     failed solves of ``3 max_iter`` iterations, not the step.) Each `ControlLoop.step` is
     timed by the thread's CPU clock, what the step costs this machine, whatever else runs
     beside it at start-up (a preemption then is no property of the step;
-    `OverloadMonitor` watches the wall clock while running). The first tenth, caches
-    warming, is left out.
+    `OverloadMonitor` watches the wall clock while running), with automatic garbage
+    collection off, as the node runs its periods (`QuietCollector` collects between
+    them). The first tenth, caches warming, is left out.
     """
     config = loop.config
     T = config.dt_s
     q = np.array(config.initial_joint_positions, dtype=float)
     times = []
-    for k in range(samples + samples // 10):
-        now = k * T
-        loop.on_joint_state(loop.joints, q, int(now * 1e9), now)
-        if k == 0 and not config.autostart:
-            loop.start(now)
-        started = time.thread_time()
-        output = loop.step(now)
-        times.append(time.thread_time() - started)
-        q = q + output.theta_dot * T
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        for k in range(samples + samples // 10):
+            now = k * T
+            loop.on_joint_state(loop.joints, q, int(now * 1e9), now)
+            if k == 0 and not config.autostart:
+                loop.start(now)
+            started = time.thread_time()
+            output = loop.step(now)
+            times.append(time.thread_time() - started)
+            q = q + output.theta_dot * T
+    finally:
+        if collecting:
+            gc.enable()
     stats = distribution(times[samples // 10:])
     return StepBudget(stats['median'], stats['p99'], config.step_budget * T, T,
                       config.step_budget)
