@@ -108,24 +108,24 @@ def main() -> int:
                 args.pid_file.write_text(''.join(f'{c.pid}\n' for c in children))
             return child
 
-        mock_started = time.monotonic()
-        mock = start('mock_baxter')
-        while not states and time.monotonic() - mock_started < args.timeout:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if mock.poll() is not None:
-                break
+        def start_until(exe: str, heard: list[float]) -> tuple[subprocess.Popen, float]:
+            """Start ``exe``; spin until ``heard`` fills, it exits or time is up; its start."""
+            began = time.monotonic()
+            child = start(exe)
+            while not heard and time.monotonic() - began < args.timeout:
+                rclpy.spin_once(node, timeout_sec=0.05)
+                if child.poll() is not None:
+                    break
+            return child, began
+
+        _, mock_started = start_until('mock_baxter', states)
         if not states:
             _stop(children)
             print(f'FAIL: no joint state from the installed mock_baxter on {JOINT_STATE_TOPIC}')
             print((Path(logs.name) / 'mock_baxter.log').read_text(errors='replace'))
             return 1
         floor = states[0] - mock_started
-        started = time.monotonic()
-        controller = start('controller_node')
-        while not arrived and time.monotonic() - started < args.timeout:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if controller.poll() is not None:
-                break
+        controller, started = start_until('controller_node', arrived)
         exited = controller.poll()
         _stop(children)
         if not arrived:

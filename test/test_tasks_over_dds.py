@@ -11,6 +11,7 @@ jumped.
 """
 
 import os
+from pathlib import Path
 import threading
 import time
 
@@ -244,6 +245,7 @@ def pair(request, tmp_path_factory):
     children = [start_node(name, params, dict(os.environ)) for name in NODES]
     arm = Arm(config)
     arm.plant = request.param
+    arm.controller_pid = children[NODES.index(CONTROLLER_NODE)].pid
     try:
         wait_until(lambda: arm.modes and arm.modes[-1] == 'idle' and arm.states,
                    CONTROLLER_READY_S, lambda: f'the controller idle (heard {arm.modes[-1:]})')
@@ -286,6 +288,16 @@ def sleep_until(instant_s: float) -> None:
     time.sleep(max(instant_s - time.monotonic(), 0.0))
 
 
+def cpu_share(pid: int, seconds: float) -> float:
+    """Return the share of a core the process ``pid`` used in the next ``seconds`` (Linux)."""
+    def used_s():
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')  # utime, stime
+    before, started = used_s(), time.monotonic()
+    time.sleep(seconds)
+    return (used_s() - before) / (time.monotonic() - started)
+
+
 def judged(arm, what: str, value: float) -> float:
     """Print ``value`` (the figure measured) for the log; return the plant's limit of it."""
     print(f'{arm.plant}: {what} {value:.4g}')
@@ -319,6 +331,22 @@ def test_cancel_mid_path_brings_the_arm_to_rest_within_stop_time_and_holds(arm):
     assert np.linalg.norm(tool[-1] - arm.window(at_rest)[3][0]) < 1e-4       # held
     deviation = plane_deviation_mm(arm, started)
     assert deviation <= judged(arm, 'constraint_mm', deviation)
+
+
+def test_a_running_goal_costs_the_controller_no_more_cpu_than_holding_its_end(arm):
+    # the control thread waits between periods while a goal runs: an execute callback that
+    # awaited its goal's end was resumed at every spin by Jazzy's executors, and the
+    # controller ran a whole core at SCHED_FIFO (0.95 of a core, against 0.22 holding; 0.29)
+    from baxter_constrained_ctrl_msgs.action import FollowToolPath
+    result = arm.result_future(arm.send(along(3.5, [0.0, -0.02, 0.0])))
+    time.sleep(0.5)
+    running = cpu_share(arm.controller_pid, 2.0)
+    wait_until(result.done, 10.0, 'the result')
+    assert result.result().result.error_code == FollowToolPath.Result.SUCCESSFUL
+    holding = cpu_share(arm.controller_pid, 2.0)
+    print(f'{arm.plant}: the controller used {running:.2f} of a core running a goal, '
+          f'{holding:.2f} holding its end')
+    assert running < 2.0 * holding
 
 
 def test_a_second_goal_and_a_streamed_target_each_preempt_a_goal_without_a_jump(arm):

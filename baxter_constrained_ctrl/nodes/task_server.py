@@ -26,7 +26,6 @@ from geometry_msgs.msg import PointStamped, TwistStamped
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from .goal_messages import goal_from_msg, result_msg, seconds_to_duration
@@ -38,19 +37,55 @@ RECORDS_KEPT = 100
 """~/goal_records keeps this many of the last goals' records for late subscribers."""
 
 
+class LoopActionServer(ActionServer):
+    """
+    An ActionServer whose goals run in the control loop; its execute step runs at their end.
+
+    Jazzy's executors resume every coroutine in progress at each spin, before they wait
+    (rclpy's ``Executor._wait_for_ready_callbacks``): an execute callback that awaited its
+    goal's end made every ``spin_once`` return at once, and the control thread ran a whole
+    core, at SCHED_FIFO, for as long as a goal ran. Here an accepted goal is marked
+    executing (``ServerGoalHandle.execute``, its status published) and given to ``begin``,
+    with nothing left in progress; `finish` runs the execute step with the goal's result,
+    which returns at once.
+    """
+
+    def __init__(self, node, action_type, name: str, begin, **callbacks) -> None:
+        self._begin = begin
+        super().__init__(node, action_type, name, self._runs_in_the_loop,
+                         handle_accepted_callback=self._accepted, **callbacks)
+
+    def _accepted(self, goal_handle) -> None:
+        goal_handle.execute()
+        self._begin(goal_handle)
+
+    def notify_execute(self, goal_handle, execute_callback) -> None:
+        """Schedule ``execute_callback``; none when a goal is accepted (it runs in the loop)."""
+        if execute_callback is not None:
+            super().notify_execute(goal_handle, execute_callback)
+
+    def finish(self, goal_handle, result) -> None:
+        """Send ``result`` (``FollowToolPath.Result``) of ``goal_handle``, its end state set."""
+        self.notify_execute(goal_handle, lambda _: result)
+
+    @staticmethod
+    def _runs_in_the_loop(goal_handle):
+        raise RuntimeError('a FollowToolPath goal runs in the control loop; finish() ends it')
+
+
 class TaskServer:
     """The action server, the streamed inputs and ``~/start_servo`` of one controller node."""
 
     def __init__(self, node) -> None:
         self.node = node
         self.loop = node.loop
-        self._pending: dict[str, tuple[object, Future]] = {}   # by goal id (hex)
+        self._pending: dict[str, object] = {}     # the goal handles, by goal id (hex)
         self.refused = ''                  # the last rejected goal's reason (diagnostics)
         self.refusals = 0                  # how many goals were rejected
         self._warned: set[str] = set()
         self._last_output = None
-        self.server = ActionServer(
-            node, FollowToolPath, FOLLOW_TOOL_PATH_ACTION, self._execute,
+        self.server = LoopActionServer(
+            node, FollowToolPath, FOLLOW_TOOL_PATH_ACTION, self._begin,
             goal_callback=self._on_goal, cancel_callback=self._on_cancel)
         self.records = node.create_publisher(GoalRecord, GOAL_RECORDS_TOPIC, QoSProfile(
             depth=RECORDS_KEPT, durability=DurabilityPolicy.TRANSIENT_LOCAL))
@@ -80,10 +115,9 @@ class TaskServer:
         self.node.get_logger().warning(f'FollowToolPath goal rejected: {self.refused}')
         return GoalResponse.REJECT
 
-    async def _execute(self, goal_handle):
+    def _begin(self, goal_handle) -> None:
         goal_id = bytes(goal_handle.goal_id.uuid).hex()
-        done = Future(executor=self.node.executor)
-        self._pending[goal_id] = (goal_handle, done)
+        self._pending[goal_id] = goal_handle
         refused = self.loop.follow(goal_id, goal_from_msg(goal_handle.request),
                                    time.monotonic())
         if refused is not None:        # accepted, but the state changed before it began
@@ -93,7 +127,6 @@ class TaskServer:
                 f'FollowToolPath goal {goal_id[:8]} started: '
                 f'{len(goal_handle.request.points)} points')
         self.log_switches()
-        return await done
 
     def _on_cancel(self, goal_handle) -> CancelResponse:
         goal_id = bytes(goal_handle.goal_id.uuid).hex()
@@ -113,10 +146,9 @@ class TaskServer:
             self.log_switches()
 
     def _deliver(self, result: GoalResult) -> None:
-        pending = self._pending.pop(result.goal_id, None)
-        if pending is None:
+        goal_handle = self._pending.pop(result.goal_id, None)
+        if goal_handle is None:
             return
-        goal_handle, done = pending
         if goal_handle.status == GoalStatus.STATUS_CANCELING:
             goal_handle.canceled()
         elif result.code is GoalCode.SUCCESSFUL:
@@ -129,7 +161,7 @@ class TaskServer:
             self.node.get_logger().info(said)
         else:
             self.node.get_logger().warning(said)
-        done.set_result(result_msg(result))
+        self.server.finish(goal_handle, result_msg(result))
         s = result.statistics
         self.records.publish(GoalRecord(
             goal_id=result.goal_id, first_stamp_ns=s.first_stamp_ns,
@@ -149,8 +181,8 @@ class TaskServer:
         goal, output = self.loop.tasks.goal, self._last_output
         if goal is None or output is None or not output.metrics:
             return
-        pending = self._pending.get(goal.goal_id)
-        if pending is None:
+        goal_handle = self._pending.get(goal.goal_id)
+        if goal_handle is None:
             return
         t = self.loop.task_time_s(time.monotonic())
         feedback = FollowToolPath.Feedback()
@@ -164,7 +196,7 @@ class TaskServer:
         feedback.constraint_error = metrics[Metric.CONSTRAINT_ERROR_MM] * 1e-3
         feedback.w_m_now, feedback.w_c_now = metrics[Metric.W_M], metrics[Metric.W_C]
         feedback.progress = goal.progress(t)
-        pending[0].publish_feedback(feedback)
+        goal_handle.publish_feedback(feedback)
 
     # --- streamed inputs -------------------------------------------------------------------
     def _on_start_servo(self, request, response):
