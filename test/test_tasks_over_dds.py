@@ -334,9 +334,9 @@ def test_cancel_mid_path_brings_the_arm_to_rest_within_stop_time_and_holds(arm):
 
 
 def test_a_running_goal_costs_the_controller_no_more_cpu_than_holding_its_end(arm):
-    # the control thread waits between periods while a goal runs: an execute callback that
-    # awaited its goal's end was resumed at every spin by Jazzy's executors, and the
-    # controller ran a whole core at SCHED_FIFO (0.95 of a core, against 0.22 holding; 0.29)
+    # the control thread waits between periods while a goal runs: Jazzy's executors resume
+    # an execute callback that awaits its goal's end at every spin, and the controller would
+    # run a whole core at SCHED_FIFO (0.95 of a core against 0.22 holding; 0.22-0.36 here)
     from baxter_constrained_ctrl_msgs.action import FollowToolPath
     result = arm.result_future(arm.send(along(3.5, [0.0, -0.02, 0.0])))
     time.sleep(0.5)

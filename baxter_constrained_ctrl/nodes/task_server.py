@@ -42,9 +42,9 @@ class LoopActionServer(ActionServer):
     An ActionServer whose goals run in the control loop; its execute step runs at their end.
 
     Jazzy's executors resume every coroutine in progress at each spin, before they wait
-    (rclpy's ``Executor._wait_for_ready_callbacks``): an execute callback that awaited its
-    goal's end made every ``spin_once`` return at once, and the control thread ran a whole
-    core, at SCHED_FIFO, for as long as a goal ran. Here an accepted goal is marked
+    (rclpy's ``Executor._wait_for_ready_callbacks``): an execute callback that awaits its
+    goal's end makes every ``spin_once`` return at once, and the control thread would run a
+    whole core, at SCHED_FIFO, for as long as a goal runs. Here an accepted goal is marked
     executing (``ServerGoalHandle.execute``, its status published) and given to ``begin``,
     with nothing left in progress; `finish` runs the execute step with the goal's result,
     which returns at once.
