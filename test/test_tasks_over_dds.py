@@ -11,7 +11,6 @@ jumped.
 """
 
 import os
-from pathlib import Path
 import threading
 import time
 
@@ -21,6 +20,7 @@ from baxter_constrained_ctrl.interface import (CONTROLLER_NODE, DESIRED_TOPIC, D
                                                Metric, METRICS_TOPIC, private_name,
                                                START_SERVO_SERVICE, STOP_SERVICE,
                                                TOOL_TARGET_TOPIC, TOOL_VELOCITY_TOPIC)
+from baxter_constrained_ctrl.nodes.bench_node import process_cpu_s
 from baxter_constrained_ctrl.nodes.goal_messages import goal_msg
 from baxter_constrained_ctrl.nodes.processes import NODES, start_node, stop_node
 from baxter_constrained_ctrl.params import two_node_parameters
@@ -290,12 +290,9 @@ def sleep_until(instant_s: float) -> None:
 
 def cpu_share(pid: int, seconds: float) -> float:
     """Return the share of a core the process ``pid`` used in the next ``seconds`` (Linux)."""
-    def used_s():
-        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-        return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')  # utime, stime
-    before, started = used_s(), time.monotonic()
+    before, started = process_cpu_s(pid), time.monotonic()
     time.sleep(seconds)
-    return (used_s() - before) / (time.monotonic() - started)
+    return (process_cpu_s(pid) - before) / (time.monotonic() - started)
 
 
 def judged(arm, what: str, value: float) -> float:

@@ -260,6 +260,12 @@ def _policy(pid: int) -> str:
     return 'normal'
 
 
+def process_cpu_s(pid: int) -> float:
+    """Return the CPU time [s] process ``pid`` has used so far (user + system, /proc)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')   # utime, stime
+
+
 def _cpu(pids: list[int]) -> tuple[float, float, float] | None:
     """
     Return the CPU time [s] the machine was busy, the part of it ``pids`` used, and steal.
@@ -270,15 +276,12 @@ def _cpu(pids: list[int]) -> tuple[float, float, float] | None:
     tick = os.sysconf('SC_CLK_TCK')
     try:
         fields = [int(x) for x in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:]]
-        ours = 0
-        for pid in pids:
-            stat = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-            ours += int(stat[11]) + int(stat[12])          # utime, stime
+        ours = sum(process_cpu_s(pid) for pid in pids)
     except (OSError, ValueError, IndexError):
         return None
     idle = fields[3] + fields[4]                                  # idle, iowait
     steal = fields[7] if len(fields) > 7 else 0
-    return (sum(fields[:8]) - idle - steal) / tick, ours / tick, steal / tick
+    return (sum(fields[:8]) - idle - steal) / tick, ours, steal / tick
 
 
 def _faults(pid: int) -> dict | None:
