@@ -413,7 +413,14 @@ def test_a_rate_this_machine_cannot_hold_is_refused_with_the_figures_or_reported
         assert 'periods overran their 0.5 ms' in status.message
     finally:
         node.send_signal(signal.SIGINT)
-        _, err = node.communicate(timeout=30)
+        try:
+            _, err = node.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            # it did not stop: fail, without leaving a 2 kHz SCHED_FIFO loop to the tests
+            # after this one
+            node.kill()
+            node.communicate()
+            raise
     assert 'running anyway (allow_overload)' in err
 
 
